@@ -1,0 +1,12 @@
+// The perseus subcommands. Each Add*Command registers one subcommand on the app; its callback
+// parses nothing itself (CLI11 fills an options struct) and calls the library. Keep these thin.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace perseus::cli {
+
+void AddCameraCommand(CLI::App& app);
+// New subcommands: declare here, define in <name>_command.cc, call in main.cc.
+
+}  // namespace perseus::cli

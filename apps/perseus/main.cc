@@ -1,0 +1,45 @@
+// perseus — the command-line program. Every subcommand is a thin function over the library;
+// exceptions become one readable line on stderr and exit code 1, usage errors exit code 2.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "perseus/util/check.h"
+#include "perseus/util/logging.h"
+#include "perseus/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "PERSEUS: a live, labelled, metric 3D map of the inside of the body from a monocular "
+      "endoscope."};
+  app.set_version_flag("--version", std::string("perseus ") + PERSEUS_VERSION_STRING);
+  bool verbose = false;
+  bool quiet = false;
+  app.add_flag("-v,--verbose", verbose, "Show debug messages");
+  app.add_flag("-q,--quiet", quiet, "Show only warnings and errors");
+  app.require_subcommand(1);
+  app.fallthrough();
+
+  // One line per subcommand (declared in commands.h).
+  perseus::cli::AddCameraCommand(app);
+
+  app.parse_complete_callback([&] {
+    perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose
+                                 : (quiet ? perseus::LogLevel::kQuiet : perseus::LogLevel::kInfo));
+  });
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const perseus::Error& e) {
+    std::fprintf(stderr, "perseus: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "perseus: internal error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,56 @@
+#include "perseus/util/file_util.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "perseus/util/check.h"
+#include "perseus/util/testing.h"
+
+namespace perseus {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(FileUtil, AtomicWriteLeavesOldFileWhenWriterThrows) {
+  const std::string path = testing::TempDir() + "/out.txt";
+  WriteTextFileAtomically(path, "first");
+  EXPECT_EQ(ReadTextFile(path), "first");
+  EXPECT_THROW(WriteFileAtomically(path,
+                                   [](const std::string& tmp) {
+                                     std::ofstream(tmp) << "half";
+                                     throw InputError("interrupted");
+                                   }),
+               InputError);
+  EXPECT_EQ(ReadTextFile(path), "first");
+  // No temporary file is left behind.
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(testing::TempDir())) ++files;
+  EXPECT_EQ(files, 1);
+}
+
+TEST(FileUtil, MissingFileErrorNamesPath) {
+  try {
+    ReadTextFile("/nonexistent/calib.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/calib.yaml"), std::string::npos);
+  }
+}
+
+TEST(FileUtil, NaturalOrder) {
+  std::vector<std::string> names = {"f10.png", "f2.png", "f1.png", "f02.png", "a.png"};
+  std::sort(names.begin(), names.end(), NaturalLess);
+  EXPECT_EQ(names, (std::vector<std::string>{"a.png", "f1.png", "f2.png", "f02.png", "f10.png"}));
+}
+
+TEST(FileUtil, UnwritableDirectoryIsAnInputError) {
+  const std::string file = testing::TempDir() + "/plain_file";
+  WriteTextFileAtomically(file, "x");
+  EXPECT_THROW(EnsureWritableDirectory(file + "/sub"), InputError);
+}
+
+}  // namespace
+}  // namespace perseus
