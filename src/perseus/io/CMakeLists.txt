@@ -1,0 +1,7 @@
+perseus_module(NAME io
+  SRCS point_cloud_io.cc robot_log_io.cc trajectory_io.cc transform_io.cc
+  DEPS perseus::camera opencv_core opencv_imgcodecs opencv_videoio)
+
+perseus_test(NAME io
+  SRCS point_cloud_io_test.cc trajectory_io_test.cc robot_log_io_test.cc transform_io_test.cc
+  DEPS perseus::io)
