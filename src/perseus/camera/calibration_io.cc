@@ -18,8 +18,8 @@ std::unique_ptr<CameraModel> CreateCamera(const std::string& model, int width, i
                 height);
   PERSEUS_CHECK(K.allFinite(), "{}: camera_matrix has non-finite entries", where);
   PERSEUS_CHECK(K(0, 0) > 0 && K(1, 1) > 0,
-                "{}: camera_matrix: focal lengths must be positive, found fx = {}, fy = {}",
-                where, K(0, 0), K(1, 1));
+                "{}: camera_matrix: focal lengths must be positive, found fx = {}, fy = {}", where,
+                K(0, 0), K(1, 1));
   PERSEUS_CHECK(std::abs(K(1, 0)) + std::abs(K(2, 0)) + std::abs(K(2, 1)) < 1e-12 &&
                     std::abs(K(2, 2) - 1.0) < 1e-12,
                 "{}: camera_matrix must have the form [fx 0 cx; 0 fy cy; 0 0 1]", where);
@@ -30,8 +30,7 @@ std::unique_ptr<CameraModel> CreateCamera(const std::string& model, int width, i
     PERSEUS_CHECK(dist.size() == 4,
                   "{}: distortion_coefficients: the fisheye model needs 4 (k1..k4), found {}",
                   where, dist.size());
-    return std::make_unique<FisheyeCamera>(width, height, K(0, 0), K(1, 1), K(0, 2), K(1, 2),
-                                           dist);
+    return std::make_unique<FisheyeCamera>(width, height, K(0, 0), K(1, 1), K(0, 2), K(1, 2), dist);
   }
   if (model == "pinhole") {
     PERSEUS_CHECK(dist.size() == 0 || dist.size() == 4 || dist.size() == 5,
@@ -40,8 +39,7 @@ std::unique_ptr<CameraModel> CreateCamera(const std::string& model, int width, i
                   where, dist.size());
     Eigen::Matrix<double, 5, 1> d = Eigen::Matrix<double, 5, 1>::Zero();
     d.head(dist.size()) = dist;
-    return std::make_unique<PinholeCamera>(width, height, K(0, 0), K(1, 1), K(0, 2), K(1, 2),
-                                           d);
+    return std::make_unique<PinholeCamera>(width, height, K(0, 0), K(1, 1), K(0, 2), K(1, 2), d);
   }
   PERSEUS_THROW_INPUT("{}: model: expected 'pinhole' or 'fisheye', found '{}'", where, model);
 }

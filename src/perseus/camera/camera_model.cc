@@ -24,8 +24,7 @@ Eigen::Matrix3d CameraModel::K() const {
 }
 
 std::unique_ptr<CameraModel> CameraModel::Resized(int new_width, int new_height) const {
-  PERSEUS_CHECK(new_width > 0 && new_height > 0, "camera: resize to {}x{}", new_width,
-                new_height);
+  PERSEUS_CHECK(new_width > 0 && new_height > 0, "camera: resize to {}x{}", new_width, new_height);
   const double sx = static_cast<double>(new_width) / width_;
   const double sy = static_cast<double>(new_height) / height_;
   std::unique_ptr<CameraModel> out = Clone();

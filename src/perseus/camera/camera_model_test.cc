@@ -104,8 +104,8 @@ TEST(PinholeCamera, UnprojectInvertsProject) {
 void ExpectJacobianMatchesNumerical(const CameraModel& cam, double max_angle) {
   Rng rng = testing::TestRng();
   auto pts = PointsInView(rng, max_angle, 300);
-  pts.emplace_back(0, 0, 10);       // on the axis
-  pts.emplace_back(1e-7, 0, 10);   // next to it
+  pts.emplace_back(0, 0, 10);     // on the axis
+  pts.emplace_back(1e-7, 0, 10);  // next to it
   for (const auto& p : pts) {
     Vec2 px;
     Mat23 J;
@@ -158,8 +158,7 @@ TEST(CameraModel, ResizeAndCropKeepProjectionsConsistent) {
 TEST(CameraModel, InvalidIntrinsicsAreInputErrors) {
   EXPECT_THROW(PinholeCamera(0, 10, 1, 1, 0, 0), InputError);
   EXPECT_THROW(PinholeCamera(10, 10, -1, 1, 0, 0), InputError);
-  EXPECT_THROW(FisheyeCamera(10, 10, 1, std::nan(""), 0, 0, Eigen::Vector4d::Zero()),
-               InputError);
+  EXPECT_THROW(FisheyeCamera(10, 10, 1, std::nan(""), 0, 0, Eigen::Vector4d::Zero()), InputError);
 }
 
 }  // namespace

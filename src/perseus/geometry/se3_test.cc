@@ -18,7 +18,7 @@ TEST(SE3, GroupLaws) {
   Rng rng = testing::TestRng();
   for (int i = 0; i < 50; ++i) {
     const SE3 a = RandomPose(rng, 10.0), b = RandomPose(rng, 10.0), c = RandomPose(rng, 10.0);
-    EXPECT_TRUE(PoseNear((a * b) * c, a * (b * c), 1e-9, 1e-12));     // associativity
+    EXPECT_TRUE(PoseNear((a * b) * c, a * (b * c), 1e-9, 1e-12));  // associativity
     EXPECT_TRUE(PoseNear(a * a.Inverse(), SE3::Identity(), 1e-9, 1e-12));
     EXPECT_TRUE(PoseNear(a.Inverse().Inverse(), a, 1e-9, 1e-12));
     EXPECT_TRUE(PoseNear((a * b).Inverse(), b.Inverse() * a.Inverse(), 1e-9, 1e-12));
@@ -46,8 +46,7 @@ TEST(SE3, AdjointConjugatesExp) {
     const SE3 T = RandomPose(rng, 5.0);
     Vec6 xi;
     xi << rng.NormalVector<3>(1.0), rng.NormalVector<3>(0.3);
-    EXPECT_TRUE(
-        PoseNear(SE3::Exp(T.Adjoint() * xi), T * SE3::Exp(xi) * T.Inverse(), 1e-9, 1e-9));
+    EXPECT_TRUE(PoseNear(SE3::Exp(T.Adjoint() * xi), T * SE3::Exp(xi) * T.Inverse(), 1e-9, 1e-9));
   }
 }
 
@@ -86,9 +85,9 @@ TEST(SE3, InterpolateEndpointsAndMidpoint) {
 TEST(SE3, TumRoundTripUsesXyzwOrder) {
   const SE3 T(Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5), Vec3(1, 2, 3));
   const auto v = ToTum(T);
-  EXPECT_DOUBLE_EQ(v[3], 0.5);   // qx
-  EXPECT_DOUBLE_EQ(v[5], 0.5);   // qz
-  EXPECT_DOUBLE_EQ(v[6], 0.5);   // qw last
+  EXPECT_DOUBLE_EQ(v[3], 0.5);  // qx
+  EXPECT_DOUBLE_EQ(v[5], 0.5);  // qz
+  EXPECT_DOUBLE_EQ(v[6], 0.5);  // qw last
   EXPECT_DOUBLE_EQ(v[4], -0.5);
   EXPECT_TRUE(PoseNear(FromTum(v), T, 1e-15, 1e-12));
 }

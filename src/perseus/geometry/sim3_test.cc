@@ -41,9 +41,9 @@ TEST(Sim3, ExpLogRoundTripIncludingNearSingularCases) {
     Vec7 xi;
     xi << rng.NormalVector<3>(5.0), rng.NormalVector<3>(0.8), rng.Normal(0.0, 0.7);
     if (xi.segment<3>(3).norm() > 3.0) xi.segment<3>(3) *= 3.0 / xi.segment<3>(3).norm();
-    if (i % 4 == 1) xi[6] *= 1e-8;                 // sigma ~ 0
-    if (i % 4 == 2) xi.segment<3>(3) *= 1e-8;      // theta ~ 0
-    if (i % 4 == 3) xi.tail<4>() *= 1e-8;          // both
+    if (i % 4 == 1) xi[6] *= 1e-8;             // sigma ~ 0
+    if (i % 4 == 2) xi.segment<3>(3) *= 1e-8;  // theta ~ 0
+    if (i % 4 == 3) xi.tail<4>() *= 1e-8;      // both
     EXPECT_LT((Sim3::Exp(xi).Log() - xi).norm(), 1e-7) << xi.transpose();
   }
 }
@@ -51,9 +51,8 @@ TEST(Sim3, ExpLogRoundTripIncludingNearSingularCases) {
 TEST(Sim3, TranslationJacobianMatchesQuadrature) {
   // W = ∫0^1 e^{σu} Exp(φu) du, by the midpoint rule with many steps, in all regimes.
   const std::vector<std::pair<Vec3, double>> cases = {
-      {Vec3(0.3, -0.5, 0.9), 0.4},   {Vec3(0.3, -0.5, 0.9), 1e-8},
-      {Vec3(1e-7, 0, 0), 0.6},        {Vec3(1e-7, 0, 0), 1e-8},
-      {Vec3(0.0, 2.5, 0.5), -0.8},   {Vec3(0.2, 0.1, 0.0), 3e-7}};
+      {Vec3(0.3, -0.5, 0.9), 0.4}, {Vec3(0.3, -0.5, 0.9), 1e-8}, {Vec3(1e-7, 0, 0), 0.6},
+      {Vec3(1e-7, 0, 0), 1e-8},    {Vec3(0.0, 2.5, 0.5), -0.8},  {Vec3(0.2, 0.1, 0.0), 3e-7}};
   for (const auto& [phi, sigma] : cases) {
     Mat3 W = Mat3::Zero();
     constexpr int kSteps = 20000;

@@ -53,8 +53,7 @@ Mat3 LeftJacobianInverse(const Vec3& phi) {
   const Mat3 K = Hat(phi);
   if (theta < 1e-5) return Mat3::Identity() - 0.5 * K + K * K / 12.0;
   const double t2 = theta * theta;
-  const double c =
-      1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  const double c = 1.0 / t2 - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
   return Mat3::Identity() - 0.5 * K + c * K * K;
 }
 

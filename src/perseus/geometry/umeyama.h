@@ -11,8 +11,8 @@
 namespace perseus {
 
 struct AlignmentResult {
-  Sim3 dst_from_src;    // scale is 1 when estimated without scale
-  double rmse = 0.0;    // root mean square of |dst - T src|, in dst units
+  Sim3 dst_from_src;  // scale is 1 when estimated without scale
+  double rmse = 0.0;  // root mean square of |dst - T src|, in dst units
   double max_error = 0.0;
   int num_points = 0;
 };

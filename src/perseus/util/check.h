@@ -41,11 +41,11 @@ std::string FormatContext(fmt::format_string<Args...> f, Args&&... args) {
 inline std::string FormatContext() { return {}; }
 
 template <typename A, typename B>
-[[noreturn]] void ThrowComparison(const std::string& context, const char* a_text,
-                                  const char* op, const char* b_text, const A& a, const B& b) {
+[[noreturn]] void ThrowComparison(const std::string& context, const char* a_text, const char* op,
+                                  const char* b_text, const A& a, const B& b) {
   std::string msg = context.empty() ? std::string() : context + ": ";
-  msg += fmt::format("expected {} {} {}, found {} = {} and {} = {}", a_text, op, b_text, a_text,
-                     a, b_text, b);
+  msg += fmt::format("expected {} {} {}, found {} = {} and {} = {}", a_text, op, b_text, a_text, a,
+                     b_text, b);
   throw InputError(msg);
 }
 
@@ -55,34 +55,33 @@ template <typename A, typename B>
 #define PERSEUS_THROW_INPUT(...) \
   throw ::perseus::InputError(::perseus::internal::FormatContext(__VA_ARGS__))
 
-#define PERSEUS_CHECK(cond, ...)                                                      \
-  do {                                                                                \
-    if (!(cond)) {                                                                    \
-      std::string perseus_ctx_ = ::perseus::internal::FormatContext(__VA_ARGS__);     \
-      throw ::perseus::InputError(perseus_ctx_.empty()                                \
-                                      ? std::string("check failed: " #cond)           \
-                                      : perseus_ctx_ + " (check failed: " #cond ")"); \
-    }                                                                                 \
+#define PERSEUS_CHECK(cond, ...)                                                             \
+  do {                                                                                       \
+    if (!(cond)) {                                                                           \
+      std::string perseus_ctx_ = ::perseus::internal::FormatContext(__VA_ARGS__);            \
+      throw ::perseus::InputError(perseus_ctx_.empty() ? std::string("check failed: " #cond) \
+                                                       : perseus_ctx_);                      \
+    }                                                                                        \
   } while (false)
 
 // Precondition checks (programming errors of a caller, not bad user input).
 #define PERSEUS_REQUIRE(cond, ...)                                                         \
   do {                                                                                     \
     if (!(cond)) {                                                                         \
-      throw ::perseus::PreconditionError(std::string(__func__) + ": precondition " #cond \
-                                         " failed. " +                                     \
+      throw ::perseus::PreconditionError(std::string(__func__) +                           \
+                                         ": precondition " #cond " failed. " +             \
                                          ::perseus::internal::FormatContext(__VA_ARGS__)); \
     }                                                                                      \
   } while (false)
 
-#define PERSEUS_CHECK_OP_(a, op, b, ...)                                                   \
-  do {                                                                                     \
-    const auto& perseus_a_ = (a);                                                          \
-    const auto& perseus_b_ = (b);                                                          \
-    if (!(perseus_a_ op perseus_b_)) {                                                     \
-      ::perseus::internal::ThrowComparison(::perseus::internal::FormatContext(__VA_ARGS__), \
-                                           #a, #op, #b, perseus_a_, perseus_b_);           \
-    }                                                                                      \
+#define PERSEUS_CHECK_OP_(a, op, b, ...)                                                        \
+  do {                                                                                          \
+    const auto& perseus_a_ = (a);                                                               \
+    const auto& perseus_b_ = (b);                                                               \
+    if (!(perseus_a_ op perseus_b_)) {                                                          \
+      ::perseus::internal::ThrowComparison(::perseus::internal::FormatContext(__VA_ARGS__), #a, \
+                                           #op, #b, perseus_a_, perseus_b_);                    \
+    }                                                                                           \
   } while (false)
 
 #define PERSEUS_CHECK_EQ(a, b, ...) PERSEUS_CHECK_OP_(a, ==, b, __VA_ARGS__)

@@ -34,8 +34,8 @@ TEST(Check, PassingChecksDoNotThrow) {
 
 TEST(Check, PlainCheckCarriesContextAndCondition) {
   const std::string msg = MessageOf([] { PERSEUS_CHECK(false, "robot.csv: column t_ns"); });
-  EXPECT_THAT(msg, HasSubstr("robot.csv: column t_ns"));
-  EXPECT_THAT(msg, HasSubstr("false"));
+  EXPECT_EQ(msg, "robot.csv: column t_ns");
+  EXPECT_THAT(MessageOf([] { PERSEUS_CHECK(false); }), HasSubstr("check failed: false"));
 }
 
 TEST(Check, ThrowInputFormats) {
