@@ -1,0 +1,7 @@
+perseus_module(NAME slam
+  SRCS dense_ba.cc
+  DEPS perseus::camera perseus::geometry perseus::util TBB::tbb opencv_core opencv_imgproc
+       opencv_video opencv_optflow)
+
+perseus_test(NAME dense_ba SRCS dense_ba_test.cc DEPS perseus::slam)
+perseus_benchmark(SRCS slam_benchmark.cc DEPS perseus::slam)
