@@ -1,7 +1,8 @@
 perseus_module(NAME slam
-  SRCS dense_ba.cc
+  SRCS dense_ba.cc correspondence.cc synthetic_scene.cc
   DEPS perseus::camera perseus::geometry perseus::util TBB::tbb opencv_core opencv_imgproc
        opencv_video opencv_optflow)
 
 perseus_test(NAME dense_ba SRCS dense_ba_test.cc DEPS perseus::slam)
+perseus_test(NAME correspondence SRCS correspondence_test.cc DEPS perseus::slam)
 perseus_benchmark(SRCS slam_benchmark.cc DEPS perseus::slam)

@@ -1,0 +1,265 @@
+#include "perseus/slam/correspondence.h"
+
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "perseus/util/check.h"
+
+namespace perseus::slam {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// The grid camera scaled to the working resolution (s working pixels per grid pixel).
+struct WorkCamera {
+  int width, height;
+  double fx, fy, cx, cy;
+};
+WorkCamera MakeWorkCamera(const GridCamera& g, int s) {
+  return {g.width * s, g.height * s,           g.fx * s,
+          g.fy * s,    (g.cx + 0.5) * s - 0.5, (g.cy + 0.5) * s - 0.5};
+}
+
+class FlowCorrespondence : public CorrespondenceEstimator {
+ public:
+  FlowCorrespondence(const GridCamera& grid, const CorrespondenceOptions& options)
+      : grid_(grid), opt_(options), work_(MakeWorkCamera(grid, options.work_stride)) {
+    PERSEUS_CHECK(grid.Check(), "correspondence: invalid grid camera");
+    PERSEUS_CHECK(options.Check(), "correspondence: invalid options");
+    dis_ = cv::DISOpticalFlow::create(options.dis_preset);
+    dis_->setUseMeanNormalization(options.mean_normalization);
+    dis_->setUseSpatialPropagation(true);
+  }
+
+  EdgeMeasurement Estimate(const CorrespondenceFrame& fi, const CorrespondenceFrame& fj,
+                           const SE3& world_from_cam_i, const SE3& world_from_cam_j,
+                           const float* inv_depth_i) override {
+    const int W = work_.width, H = work_.height, s = opt_.work_stride;
+    PERSEUS_CHECK(fi.gray.cols == W && fi.gray.rows == H && fj.gray.cols == W && fj.gray.rows == H,
+                  "correspondence: frames are {}x{}, expected {}x{}", fi.gray.cols, fi.gray.rows, W,
+                  H);
+    // 1. Prediction at the working resolution.
+    const cv::Mat rho_grid(grid_.height, grid_.width, CV_32F, const_cast<float*>(inv_depth_i));
+    cv::Mat rho;
+    cv::resize(rho_grid, rho, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
+    const SE3 j_from_i = world_from_cam_j.Inverse() * world_from_cam_i;
+    const Eigen::Matrix3f R = j_from_i.rotation_matrix().cast<float>();
+    const Eigen::Vector3f t = j_from_i.translation().cast<float>();
+    map_x_.create(H, W, CV_32F);
+    map_y_.create(H, W, CV_32F);
+    map_ok_.create(H, W, CV_32F);
+    for (int y = 0; y < H; ++y) {
+      const float* r = rho.ptr<float>(y);
+      float* mx = map_x_.ptr<float>(y);
+      float* my = map_y_.ptr<float>(y);
+      float* ok = map_ok_.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        const Eigen::Vector3f pbar((x - work_.cx) / work_.fx, (y - work_.cy) / work_.fy, 1.0f);
+        const Eigen::Vector3f X = R * pbar + r[x] * t;
+        if (X.z() < 0.25f) {
+          mx[x] = my[x] = -1e4f;
+          ok[x] = 0;
+          continue;
+        }
+        mx[x] = static_cast<float>(work_.fx * X.x() / X.z() + work_.cx);
+        my[x] = static_cast<float>(work_.fy * X.y() / X.z() + work_.cy);
+        ok[x] = 1;
+      }
+    }
+    // 2. Warp j into i's view.
+    cv::remap(fj.gray, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)).
+    dis_->calc(fi.gray, warped_, flow_);
+    if (opt_.forward_backward) dis_->calc(warped_, fi.gray, back_);
+    // 4. Compose: sample the prediction at x + f.
+    pos_x_.create(H, W, CV_32F);
+    pos_y_.create(H, W, CV_32F);
+    for (int y = 0; y < H; ++y) {
+      const cv::Vec2f* f = flow_.ptr<cv::Vec2f>(y);
+      float* px = pos_x_.ptr<float>(y);
+      float* py = pos_y_.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        px[x] = x + f[x][0];
+        py[x] = y + f[x][1];
+      }
+    }
+    cv::remap(map_x_, tx_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, -1e4);
+    cv::remap(map_y_, ty_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, -1e4);
+    cv::remap(map_ok_, tok_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    if (opt_.forward_backward)
+      cv::remap(back_, back_at_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                cv::Scalar(1e4, 1e4));
+    // Photometric agreement on local-mean-removed intensities.
+    cv::Mat warped_f;
+    warped_.convertTo(warped_f, CV_32F);
+    cv::Mat warped_mean;
+    cv::blur(warped_f, warped_mean, cv::Size(opt_.local_mean_window, opt_.local_mean_window));
+    cv::Mat warped_local = warped_f - warped_mean;
+    cv::remap(warped_local, local_at_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
+    cv::remap(warped_, gray_at_, pos_x_, pos_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+
+    // Per-pixel confidence, then grid cells.
+    EdgeMeasurement m;
+    const int n = grid_.size();
+    m.target.assign(n, Eigen::Vector2f(kNaN, kNaN));
+    m.weight.assign(n, Eigen::Vector2f::Zero());
+    const float inv_sigma2 =
+        static_cast<float>(1.0 / (opt_.photometric_sigma * opt_.photometric_sigma));
+    const float fb2 = static_cast<float>(opt_.fb_threshold_px * opt_.fb_threshold_px);
+    const float lo = static_cast<float>(opt_.border_px);
+    const float hix = W - 1 - lo, hiy = H - 1 - lo;
+    std::vector<double> sw(n, 0.0), sx(n, 0.0), sy(n, 0.0);
+    for (int y = 0; y < H; ++y) {
+      const uchar* gi = fi.gray.ptr<uchar>(y);
+      const uchar* vi = fi.valid.empty() ? nullptr : fi.valid.ptr<uchar>(y);
+      const float* li = fi.local.ptr<float>(y);
+      const float* X = tx_.ptr<float>(y);
+      const float* Y = ty_.ptr<float>(y);
+      const float* ok = tok_.ptr<float>(y);
+      const float* lj = local_at_.ptr<float>(y);
+      const uchar* gj = gray_at_.ptr<uchar>(y);
+      const cv::Vec2f* f = flow_.ptr<cv::Vec2f>(y);
+      const cv::Vec2f* b = opt_.forward_backward ? back_at_.ptr<cv::Vec2f>(y) : nullptr;
+      for (int x = 0; x < W; ++x) {
+        if (vi != nullptr && vi[x] == 0) continue;
+        if (ok[x] < 0.999f) continue;
+        if (gi[x] >= opt_.specular_threshold || gj[x] >= opt_.specular_threshold) continue;
+        if (!(X[x] >= lo && X[x] <= hix && Y[x] >= lo && Y[x] <= hiy)) continue;
+        if (!fj.valid.empty()) {
+          const int xj = static_cast<int>(X[x] + 0.5f), yj = static_cast<int>(Y[x] + 0.5f);
+          if (fj.valid.at<uchar>(yj, xj) == 0) continue;
+        }
+        if (b != nullptr) {
+          const float ex = f[x][0] + b[x][0], ey = f[x][1] + b[x][1];
+          if (ex * ex + ey * ey > fb2) continue;
+        }
+        const float d = li[x] - lj[x];
+        const float w = std::exp(-d * d * inv_sigma2);
+        const int cell = (y / s) * grid_.width + (x / s);
+        sw[cell] += w;
+        sx[cell] += w * X[x];
+        sy[cell] += w * Y[x];
+      }
+    }
+    const double cell_area = s * s;
+    int confident = 0;
+    for (int p = 0; p < n; ++p) {
+      if (sw[p] <= 0) continue;
+      const double gx = sx[p] / sw[p], gy = sy[p] / sw[p];
+      m.target[p] = Eigen::Vector2f(static_cast<float>((gx + 0.5) / s - 0.5),
+                                    static_cast<float>((gy + 0.5) / s - 0.5));
+      const double c = sw[p] / cell_area;
+      const double ax = fi.grad_x2.at<float>(p), ay = fi.grad_y2.at<float>(p);
+      m.weight[p] = Eigen::Vector2f(static_cast<float>(c * ax / (ax + opt_.gradient_floor)),
+                                    static_cast<float>(c * ay / (ay + opt_.gradient_floor)));
+      if (c > 0.5) ++confident;
+    }
+    m.confident_fraction = double(confident) / n;
+    return m;
+  }
+
+ private:
+  GridCamera grid_;
+  CorrespondenceOptions opt_;
+  WorkCamera work_;
+  cv::Ptr<cv::DISOpticalFlow> dis_;
+  // Scratch images reused between edges (no per-edge allocation after the first).
+  cv::Mat map_x_, map_y_, map_ok_, warped_, flow_, back_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_,
+      local_at_, gray_at_;
+};
+
+}  // namespace
+
+bool CorrespondenceOptions::Check() const {
+  return work_stride >= 1 && dis_preset >= 0 && dis_preset <= 2 && fb_threshold_px > 0 &&
+         photometric_sigma > 0 && local_mean_window >= 3 && local_mean_window % 2 == 1 &&
+         specular_threshold > 0 && border_px >= 0 && gradient_floor > 0;
+}
+
+CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat& valid,
+                                            const GridCamera& grid,
+                                            const CorrespondenceOptions& options) {
+  PERSEUS_CHECK(!image.empty() && (image.type() == CV_8UC3 || image.type() == CV_8UC1),
+                "correspondence: image must be CV_8UC3 or CV_8UC1");
+  PERSEUS_CHECK(valid.empty() || (valid.size() == image.size() && valid.type() == CV_8U),
+                "correspondence: valid mask must be CV_8U of the image size");
+  const cv::Size work(grid.width * options.work_stride, grid.height * options.work_stride);
+  CorrespondenceFrame f;
+  cv::Mat gray;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } else {
+    gray = image;
+  }
+  if (gray.size() == work) {
+    f.gray = gray.clone();
+  } else {
+    cv::resize(gray, f.gray, work, 0, 0, cv::INTER_AREA);
+  }
+  if (!valid.empty()) {
+    cv::resize(valid, f.valid, work, 0, 0, cv::INTER_NEAREST);
+    // One pixel of margin: pixels next to the border mix in the black surround.
+    cv::erode(f.valid, f.valid, cv::Mat());
+  }
+  cv::Mat g32;
+  f.gray.convertTo(g32, CV_32F);
+  cv::Mat mean;
+  cv::blur(g32, mean, cv::Size(options.local_mean_window, options.local_mean_window));
+  f.local = g32 - mean;
+  cv::Mat gx, gy;
+  cv::Sobel(g32, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(g32, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::resize(gx.mul(gx), f.grad_x2, cv::Size(grid.width, grid.height), 0, 0, cv::INTER_AREA);
+  cv::resize(gy.mul(gy), f.grad_y2, cv::Size(grid.width, grid.height), 0, 0, cv::INTER_AREA);
+  return f;
+}
+
+std::unique_ptr<CorrespondenceEstimator> CreateFlowCorrespondence(
+    const GridCamera& grid, const CorrespondenceOptions& options) {
+  return std::make_unique<FlowCorrespondence>(grid, options);
+}
+
+std::vector<Eigen::Vector2f> PredictTargets(const GridCamera& grid, const SE3& world_from_cam_i,
+                                            const SE3& world_from_cam_j, const float* inv_depth_i) {
+  std::vector<Eigen::Vector2f> out(grid.size(), Eigen::Vector2f(kNaN, kNaN));
+  ProjectionJacobians pj;
+  for (int v = 0, p = 0; v < grid.height; ++v)
+    for (int u = 0; u < grid.width; ++u, ++p)
+      if (ProjectGridPixel(grid, world_from_cam_i, world_from_cam_j, u, v, inv_depth_i[p], 0.25,
+                           &pj))
+        out[p] = pj.pi.cast<float>();
+  return out;
+}
+
+double FrameDistance(const GridCamera& grid, const SE3& world_from_cam_i,
+                     const SE3& world_from_cam_j, const float* inv_depth_i, double beta,
+                     double invalid_distance) {
+  const SE3 j_from_i = world_from_cam_j.Inverse() * world_from_cam_i;
+  const Mat3 R = j_from_i.rotation_matrix();
+  const Vec3 t = j_from_i.translation();
+  double full = 0, trans = 0;
+  int valid = 0;
+  for (int v = 0, p = 0; v < grid.height; ++v) {
+    for (int u = 0; u < grid.width; ++u, ++p) {
+      const Vec3 pbar((u - grid.cx) / grid.fx, (v - grid.cy) / grid.fy, 1.0);
+      const double rho = inv_depth_i[p];
+      const Vec3 X = R * pbar + rho * t;
+      const Vec3 Xt = pbar + rho * t;
+      if (X.z() < 0.25 || Xt.z() < 0.25) continue;
+      const Eigen::Vector2d f(grid.fx * X.x() / X.z() + grid.cx - u,
+                              grid.fy * X.y() / X.z() + grid.cy - v);
+      const Eigen::Vector2d ft(grid.fx * Xt.x() / Xt.z() + grid.cx - u,
+                               grid.fy * Xt.y() / Xt.z() + grid.cy - v);
+      full += f.norm();
+      trans += ft.norm();
+      ++valid;
+    }
+  }
+  if (valid < 0.75 * grid.size()) return invalid_distance;
+  return (beta * full + (1.0 - beta) * trans) / valid;
+}
+
+}  // namespace perseus::slam

@@ -1,0 +1,106 @@
+// Correspondence for an edge i→j (DESIGN §6): for every grid pixel of keyframe i, a target
+// position in keyframe j (grid pixels) and a per-axis confidence in [0, 1]. This replaces
+// DROID-SLAM's learned update operator; any estimator returning (target, confidence) plugs in
+// behind CorrespondenceEstimator.
+//
+// The default, FlowCorrespondence, is geometry-guided dense flow:
+//   1. predict, for every pixel of i at the working resolution, its position in j from the current
+//      poses and i's inverse depth (bilinearly upsampled from the grid);
+//   2. warp j into i's view by that prediction (only a small residual motion remains: the zoom of
+//      forward motion in a tube is gone);
+//   3. measure the residual with OpenCV's DIS (patch mean-normalised for the moving light);
+//   4. compose: target(x) = prediction(x + residual(x)), averaged over each grid cell.
+// Confidence per working pixel: forward–backward consistency of the residual flow, photometric
+// agreement after warping (local-mean removed, robust to the light fall-off), valid-pixel masks
+// of both frames, saturated specular highlights, and the image border; per axis it is further
+// scaled by the local image gradient along that axis (flow is only measured where the image
+// varies).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "perseus/geometry/se3.h"
+#include "perseus/slam/dense_ba.h"
+
+namespace perseus::slam {
+
+struct CorrespondenceOptions {
+  // Working-resolution pixels per grid pixel (grid 48 → working 192 at the default 4).
+  int work_stride = 4;
+  // OpenCV DIS preset: 0 ultrafast, 1 fast, 2 medium (medium: 0.25 px one frame apart, 3 ms).
+  int dis_preset = 2;
+  // Patch mean normalisation (the light moves with the camera).
+  bool mean_normalization = true;
+  // Measure the backward residual flow too and drop pixels whose round trip misses by more than
+  // fb_threshold_px (working pixels).
+  bool forward_backward = true;
+  double fb_threshold_px = 1.0;
+  // Photometric agreement: weight exp(-(d/sigma)²) of the local-mean-removed intensity difference
+  // after warping (gray levels).
+  double photometric_sigma = 16.0;
+  // Local-mean window for the photometric check (working pixels, odd).
+  int local_mean_window = 9;
+  // Pixels at or above this gray level in either frame are specular highlights.
+  int specular_threshold = 250;
+  // Targets closer than this to j's border (working pixels) get no confidence.
+  double border_px = 1.0;
+  // Per-axis gradient weight g / (g + gradient_floor), g = mean squared gradient of i's cell
+  // along the axis ((gray levels / working px)²).
+  double gradient_floor = 1.0;
+
+  bool Check() const;
+};
+
+// One keyframe's data for correspondence, at the working resolution.
+struct CorrespondenceFrame {
+  cv::Mat gray;     // CV_8U
+  cv::Mat valid;    // CV_8U, non-zero = valid pixel (all valid if empty)
+  cv::Mat local;    // CV_32F, gray minus its local mean
+  cv::Mat grad_x2;  // CV_32F grid size: mean squared x gradient per grid cell
+  cv::Mat grad_y2;  // CV_32F grid size
+};
+
+// bgr: the SLAM input image (CV_8UC3 or CV_8UC1) of size grid × stride for any stride;
+// valid: CV_8U mask of the same size or empty.
+CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat& valid,
+                                            const GridCamera& grid,
+                                            const CorrespondenceOptions& options);
+
+// The measurement of one edge (what BA consumes).
+struct EdgeMeasurement {
+  std::vector<Eigen::Vector2f> target;  // grid pixels in j, per grid pixel of i
+  std::vector<Eigen::Vector2f> weight;  // per-axis confidence in [0, 1]
+  // Share of grid pixels with confidence > 0.5 (tracking quality).
+  double confident_fraction = 0;
+};
+
+class CorrespondenceEstimator {
+ public:
+  virtual ~CorrespondenceEstimator() = default;
+  // Edge i→j from the current estimate of the geometry (poses world_from_cam and i's inverse
+  // depth on the grid). Not thread-safe: use one estimator per thread.
+  virtual EdgeMeasurement Estimate(const CorrespondenceFrame& frame_i,
+                                   const CorrespondenceFrame& frame_j, const SE3& world_from_cam_i,
+                                   const SE3& world_from_cam_j, const float* inv_depth_i) = 0;
+};
+
+std::unique_ptr<CorrespondenceEstimator> CreateFlowCorrespondence(
+    const GridCamera& grid, const CorrespondenceOptions& options);
+
+// The targets that the geometry alone predicts (no image): π(R p̄ + ρ t) per grid pixel, NaN where
+// the point is behind or too close. Also the frame distance of DESIGN §6 / Appendix A.
+std::vector<Eigen::Vector2f> PredictTargets(const GridCamera& grid, const SE3& world_from_cam_i,
+                                            const SE3& world_from_cam_j, const float* inv_depth_i);
+
+// Mean induced-flow magnitude (grid pixels) from i to j, mixing the full motion (weight beta) and
+// the translation-only motion (1 − beta); `invalid_distance` when under 75% of the pixels project
+// validly.
+double FrameDistance(const GridCamera& grid, const SE3& world_from_cam_i,
+                     const SE3& world_from_cam_j, const float* inv_depth_i, double beta = 0.3,
+                     double invalid_distance = 1000.0);
+
+}  // namespace perseus::slam

@@ -1,0 +1,153 @@
+#include "perseus/slam/correspondence.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "perseus/geometry/so3.h"
+#include "perseus/slam/synthetic_scene.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::slam {
+namespace {
+
+// Inverse depth on the grid, sampled from a rendered z-depth at the grid pixel centres.
+std::vector<float> GridInverseDepth(const cv::Mat& depth, const GridCamera& grid, int stride) {
+  std::vector<float> rho(grid.size());
+  for (int v = 0, p = 0; v < grid.height; ++v)
+    for (int u = 0; u < grid.width; ++u, ++p) {
+      cv::Mat patch;
+      cv::getRectSubPix(depth, cv::Size(1, 1),
+                        cv::Point2f((u + 0.5f) * stride - 0.5f, (v + 0.5f) * stride - 0.5f), patch);
+      rho[p] = 1.0f / patch.at<float>(0, 0);
+    }
+  return rho;
+}
+
+struct Pair {
+  GridCamera grid;
+  SE3 T0, T1;
+  cv::Mat img0, img1, depth0, depth1;
+  std::vector<float> rho0;
+};
+
+Pair MakePair(Rng& rng, const SE3& T1, double contrast = 1.0) {
+  SyntheticSceneOptions so;
+  so.contrast = contrast;
+  SyntheticScene scene(so, rng);
+  const PinholeCamera cam(192, 192, 110, 110, 95.5, 95.5);
+  Pair p;
+  p.grid = GridCamera::FromInput(192, 192, 110, 110, 95.5, 95.5, 8);
+  p.T1 = T1;
+  scene.Render(cam, p.T0, &p.img0, &p.depth0);
+  scene.Render(cam, p.T1, &p.img1, &p.depth1);
+  p.rho0 = GridInverseDepth(p.depth0, p.grid, 8);
+  return p;
+}
+
+struct Errors {
+  double median = 0, fraction_weighted = 0;
+};
+
+Errors TargetErrors(const EdgeMeasurement& m, const std::vector<Eigen::Vector2f>& truth) {
+  std::vector<double> e;
+  int weighted = 0;
+  for (size_t p = 0; p < truth.size(); ++p) {
+    if (m.weight[p].minCoeff() <= 0.1 || !std::isfinite(truth[p].x())) continue;
+    ++weighted;
+    e.push_back((m.target[p] - truth[p]).norm());
+  }
+  Errors out;
+  if (e.empty()) return out;
+  std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+  out.median = e[e.size() / 2];
+  out.fraction_weighted = double(weighted) / truth.size();
+  return out;
+}
+
+TEST(CorrespondenceOptions, DefaultsAreValid) { EXPECT_TRUE(CorrespondenceOptions().Check()); }
+
+TEST(FrameDistance, ZeroForSamePoseAndGrowsWithMotion) {
+  GridCamera g{24, 24, 14, 14, 11.5, 11.5};
+  std::vector<float> rho(g.size(), 1.0f);
+  const SE3 T0;
+  EXPECT_NEAR(FrameDistance(g, T0, T0, rho.data()), 0.0, 1e-12);
+  const SE3 a(Mat3::Identity(), Vec3(0.05, 0, 0)), b(Mat3::Identity(), Vec3(0.1, 0, 0));
+  // Sideways motion t at inverse depth 1 moves every pixel by fx·t.
+  EXPECT_NEAR(FrameDistance(g, T0, a, rho.data()), 14 * 0.05, 1e-9);
+  EXPECT_GT(FrameDistance(g, T0, b, rho.data()), FrameDistance(g, T0, a, rho.data()));
+  // Past the wall: too few valid projections.
+  const SE3 c(Mat3::Identity(), Vec3(0, 0, 1.5));
+  EXPECT_EQ(FrameDistance(g, T0, c, rho.data()), 1000.0);
+}
+
+TEST(FlowCorrespondence, ExactGeometryGivesExactTargets) {
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.01, -0.02, 0.01)), Vec3(0.1, 0.05, 0.3)));
+  CorrespondenceOptions o;
+  auto est = CreateFlowCorrespondence(p.grid, o);
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  const Errors e = TargetErrors(m, truth);
+  EXPECT_LT(e.median, 0.05);  // grid pixels (0.2 working pixels)
+  EXPECT_GT(e.fraction_weighted, 0.7);
+  EXPECT_GT(m.confident_fraction, 0.6);
+}
+
+TEST(FlowCorrespondence, WarpFlowComposeCorrectsAWrongPrediction) {
+  // Forward motion of 10% of the depth (mostly zoom) with a prediction off by 15% in scale plus a
+  // smooth error: the composed targets must be far better than the prediction.
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
+  std::vector<float> rho_bad = p.rho0;
+  for (int v = 0, k = 0; v < p.grid.height; ++v)
+    for (int u = 0; u < p.grid.width; ++u, ++k)
+      rho_bad[k] *= static_cast<float>(1.15 + 0.1 * std::sin(0.3 * u) * std::cos(0.2 * v));
+  CorrespondenceOptions o;
+  auto est = CreateFlowCorrespondence(p.grid, o);
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  const auto predicted = PredictTargets(p.grid, p.T0, p.T1, rho_bad.data());
+  std::vector<double> pred_err;
+  for (size_t k = 0; k < truth.size(); ++k) pred_err.push_back((predicted[k] - truth[k]).norm());
+  std::sort(pred_err.begin(), pred_err.end());
+  const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data());
+  const Errors e = TargetErrors(m, truth);
+  EXPECT_GT(pred_err[pred_err.size() / 2], 0.3);
+  std::printf("prediction median %.3f, composed median %.3f grid px, weighted %.2f\n",
+              pred_err[pred_err.size() / 2], e.median, e.fraction_weighted);
+  EXPECT_LT(e.median, 0.1) << "prediction median error " << pred_err[pred_err.size() / 2];
+  EXPECT_GT(e.fraction_weighted, 0.5);
+}
+
+TEST(FlowCorrespondence, MasksInvalidPixelsAndHighlights) {
+  Rng rng = testing::TestRng();
+  Pair p = MakePair(rng, SE3(Mat3::Identity(), Vec3(0.05, 0.0, 0.1)));
+  cv::Mat valid(p.img0.size(), CV_8U, cv::Scalar(255));
+  valid.colRange(0, 96).setTo(0);  // left half of keyframe 0 invalid
+  cv::rectangle(p.img0, cv::Rect(120, 120, 40, 40), cv::Scalar(255, 255, 255), cv::FILLED);
+  CorrespondenceOptions o;
+  auto est = CreateFlowCorrespondence(p.grid, o);
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, valid, p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  double left = 0, spec = 0, right = 0;
+  for (int v = 0, k = 0; v < p.grid.height; ++v)
+    for (int u = 0; u < p.grid.width; ++u, ++k) {
+      const double w = m.weight[k].sum();
+      if (u < 12) left += w;
+      if (u >= 16 && u < 19 && v >= 16 && v < 19) spec += w;  // inside the saturated square
+      if (u >= 12 && v < 12) right += w;
+    }
+  EXPECT_EQ(left, 0.0);
+  EXPECT_EQ(spec, 0.0);
+  EXPECT_GT(right, 0.0);
+}
+
+}  // namespace
+}  // namespace perseus::slam
