@@ -1,0 +1,26 @@
+set(PERSEUS_MODELS_SRCS model_card.cc network.cc onnx_network.cc input_blob.cc
+  network_models.cc precomputed.cc overlay.cc)
+if(PERSEUS_HAVE_TORCH)
+  list(APPEND PERSEUS_MODELS_SRCS torchscript_network.cc)
+else()
+  list(APPEND PERSEUS_MODELS_SRCS torchscript_unavailable.cc)
+endif()
+
+perseus_module(NAME models
+  SRCS ${PERSEUS_MODELS_SRCS}
+  DEPS perseus::util opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE_DEPS opencv_dnn yaml-cpp nlohmann_json::nlohmann_json)
+if(PERSEUS_HAVE_TORCH)
+  target_link_libraries(perseus_models PRIVATE ${TORCH_LIBRARIES})
+endif()
+
+perseus_test(NAME models SRCS model_card_test.cc network_test.cc models_test.cc
+  precomputed_test.cc
+  DEPS perseus::models)
+perseus_benchmark(SRCS models_benchmark.cc DEPS perseus::models)
+if(PERSEUS_BUILD_BENCHMARKS)
+  # The benchmark executable is made in the top-level directory, so set it there.
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/models_benchmark.cc
+    DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY COMPILE_DEFINITIONS
+    PERSEUS_MODELS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -1,0 +1,71 @@
+// Inference time per frame for each model and runtime: the committed demo models (models/) and
+// the test fixtures. Run: perseus_benchmarks --benchmark_filter=Models
+#include <filesystem>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core.hpp>
+
+#include "perseus/models/depth_estimator.h"
+#include "perseus/models/network.h"
+#include "perseus/models/segmenter.h"
+
+namespace perseus::models {
+namespace {
+
+std::string SourceDir() {
+  const char* env = std::getenv("PERSEUS_SOURCE_DIR");
+  return env ? env : PERSEUS_MODELS_SOURCE_DIR;
+}
+
+cv::Mat Frame() {
+  // A preprocessed-size frame with some texture (inference time does not depend on content).
+  cv::Mat frame(384, 384, CV_8UC3);
+  cv::randu(frame, 0, 255);
+  return frame;
+}
+
+void BM_Segment(benchmark::State& state, const std::string& card) {
+  const std::string path = SourceDir() + "/" + card;
+  if (!std::filesystem::exists(path)) return state.SkipWithError(("missing " + path).c_str());
+  const ModelCard c = ReadModelCard(path);
+  if (c.runtime == Runtime::kTorchScript && !TorchScriptAvailable()) {
+    return state.SkipWithError("built without LibTorch");
+  }
+  ModelOptions options;
+  options.num_threads = 2;
+  const auto seg = CreateSegmenter(c, options);
+  const cv::Mat frame = Frame();
+  for (auto _ : state) benchmark::DoNotOptimize(seg->Segment(frame).labels.data);
+  state.SetLabel(c.name + " " + ToString(c.runtime) + " " + std::to_string(c.input_width) + "x" +
+                 std::to_string(c.input_height));
+}
+
+void BM_Depth(benchmark::State& state, const std::string& card) {
+  const std::string path = SourceDir() + "/" + card;
+  if (!std::filesystem::exists(path)) return state.SkipWithError(("missing " + path).c_str());
+  const ModelCard c = ReadModelCard(path);
+  if (c.runtime == Runtime::kTorchScript && !TorchScriptAvailable()) {
+    return state.SkipWithError("built without LibTorch");
+  }
+  ModelOptions options;
+  options.num_threads = 2;
+  const auto est = CreateDepthEstimator(c, options);
+  const cv::Mat frame = Frame();
+  for (auto _ : state) benchmark::DoNotOptimize(est->Estimate(frame).depth_mm.data);
+  state.SetLabel(c.name + " " + ToString(c.runtime) + " " + std::to_string(c.input_width) + "x" +
+                 std::to_string(c.input_height));
+}
+
+BENCHMARK_CAPTURE(BM_Segment, demo_onnx, "models/perseus_seg.yaml")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Segment, demo_torchscript, "models/perseus_seg_ts.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Depth, demo_onnx, "models/perseus_depth.yaml")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Depth, demo_torchscript, "models/perseus_depth_ts.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Segment, fixture_onnx, "src/perseus/models/testdata/tiny_seg.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Segment, fixture_torchscript, "src/perseus/models/testdata/tiny_seg_ts.yaml")
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace perseus::models
