@@ -22,7 +22,7 @@ void PointCloud::CheckConsistent() const {
   const size_t n = points.size();
   auto ok = [n](size_t m) { return m == 0 || m == n; };
   PERSEUS_REQUIRE(ok(colors.size()) && ok(labels.size()) && ok(confidences.size()) &&
-                      ok(keyframes.size()) && ok(normals.size()),
+                      ok(keyframes.size()) && ok(pixels.size()) && ok(normals.size()),
                   "point cloud attributes must be empty or have one entry per point ({})", n);
 }
 
@@ -37,6 +37,7 @@ void PointCloud::Append(const PointCloud& other) {
   append(labels, other.labels, "labels");
   append(confidences, other.confidences, "confidences");
   append(keyframes, other.keyframes, "keyframes");
+  append(pixels, other.pixels, "pixels");
   append(normals, other.normals, "normals");
   points.insert(points.end(), other.points.begin(), other.points.end());
 }
@@ -50,16 +51,17 @@ void WritePly(const std::string& path, const PointCloud& cloud) {
          << "property float x\nproperty float y\nproperty float z\n";
   const bool has_color = !cloud.colors.empty(), has_label = !cloud.labels.empty();
   const bool has_conf = !cloud.confidences.empty(), has_kf = !cloud.keyframes.empty();
-  const bool has_normal = !cloud.normals.empty();
+  const bool has_normal = !cloud.normals.empty(), has_px = !cloud.pixels.empty();
   if (has_normal) header << "property float nx\nproperty float ny\nproperty float nz\n";
   if (has_color) header << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (has_label) header << "property uchar label\n";
   if (has_conf) header << "property float confidence\n";
   if (has_kf) header << "property uint keyframe\n";
+  if (has_px) header << "property uint pixel\n";
   header << "end_header\n";
 
   const size_t stride = 12 + (has_normal ? 12 : 0) + (has_color ? 3 : 0) + (has_label ? 1 : 0) +
-                        (has_conf ? 4 : 0) + (has_kf ? 4 : 0);
+                        (has_conf ? 4 : 0) + (has_kf ? 4 : 0) + (has_px ? 4 : 0);
   std::vector<char> data(stride * n);
   // x86 and ARM Linux are little-endian, as the header says.
   for (size_t i = 0; i < n; ++i) {
@@ -79,7 +81,11 @@ void WritePly(const std::string& path, const PointCloud& cloud) {
       std::memcpy(p, &cloud.confidences[i], 4);
       p += 4;
     }
-    if (has_kf) std::memcpy(p, &cloud.keyframes[i], 4);
+    if (has_kf) {
+      std::memcpy(p, &cloud.keyframes[i], 4);
+      p += 4;
+    }
+    if (has_px) std::memcpy(p, &cloud.pixels[i], 4);
   }
   WriteFileAtomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary);
@@ -273,7 +279,7 @@ PointCloud ReadPly(const std::string& path) {
   }
   const Element& v = elements[vertex_index];
   int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ir = -1, ig = -1, ib = -1;
-  int il = -1, ic = -1, ik = -1;
+  int il = -1, ic = -1, ik = -1, ipx = -1;
   size_t stride = 0;
   std::vector<size_t> offsets;
   for (size_t k = 0; k < v.properties.size(); ++k) {
@@ -306,6 +312,8 @@ PointCloud ReadPly(const std::string& path) {
       ic = kk;
     else if (p.name == "keyframe")
       ik = kk;
+    else if (p.name == "pixel")
+      ipx = kk;
   }
   PERSEUS_CHECK(ix >= 0 && iy >= 0 && iz >= 0, "{}: vertex element lacks x, y or z", path);
   const bool has_normal = inx >= 0 && iny >= 0 && inz >= 0;
@@ -319,6 +327,7 @@ PointCloud ReadPly(const std::string& path) {
   if (il >= 0) cloud.labels.resize(n);
   if (ic >= 0) cloud.confidences.resize(n);
   if (ik >= 0) cloud.keyframes.resize(n);
+  if (ipx >= 0) cloud.pixels.resize(n);
 
   std::vector<double> values(v.properties.size());
   auto store = [&](size_t i) {
@@ -334,6 +343,7 @@ PointCloud ReadPly(const std::string& path) {
     if (il >= 0) cloud.labels[i] = static_cast<uint8_t>(values[il]);
     if (ic >= 0) cloud.confidences[i] = static_cast<float>(values[ic]);
     if (ik >= 0) cloud.keyframes[i] = static_cast<uint32_t>(values[ik]);
+    if (ipx >= 0) cloud.pixels[i] = static_cast<uint32_t>(values[ipx]);
   };
 
   if (ascii) {

@@ -1,6 +1,6 @@
 // Point clouds and their PLY files (DESIGN §4): binary little-endian PLY with `x y z` float32
-// (mm), `red green blue` uint8, `label` uint8, optional `confidence` float32, `keyframe` uint32
-// and `nx ny nz` float32 — opens in CloudCompare, MeshLab and Open3D.
+// (mm), `red green blue` uint8, `label` uint8, optional `confidence` float32, `keyframe` uint32,
+// `pixel` uint32 (v * width + u in that keyframe) and `nx ny nz` float32 — opens in CloudCompare, MeshLab and Open3D.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +21,7 @@ struct PointCloud {
   std::vector<uint8_t> labels;
   std::vector<float> confidences;
   std::vector<uint32_t> keyframes;
+  std::vector<uint32_t> pixels;  // linear pixel index v * width + u in its keyframe
   std::vector<Eigen::Vector3f> normals;
 
   size_t size() const { return points.size(); }

@@ -21,6 +21,7 @@ PointCloud RandomCloud(Rng& rng, size_t n) {
     c.labels.push_back(static_cast<uint8_t>(i % 4));
     c.confidences.push_back(static_cast<float>(rng.Uniform()));
     c.keyframes.push_back(static_cast<uint32_t>(i / 3));
+    c.pixels.push_back(static_cast<uint32_t>(i * 7919));
     c.normals.push_back(rng.NormalVector<3>(1.0).normalized().cast<float>());
   }
   return c;
@@ -47,6 +48,7 @@ TEST(PointCloudIo, BinaryRoundTripKeepsEveryAttribute) {
   EXPECT_EQ(r.labels, c.labels);
   EXPECT_EQ(r.confidences, c.confidences);
   EXPECT_EQ(r.keyframes, c.keyframes);
+  EXPECT_EQ(r.pixels, c.pixels);
   EXPECT_EQ(r.normals, c.normals);
 }
 
