@@ -5,8 +5,8 @@
 //
 // For each pair of instants (i, j): A = ee_i_from_ee_j, B = cam_i_from_cam_j, and A X = X B.
 // The rotation comes from Park–Martin's closed form over all pairs (the tests check it against
-// OpenCV's calibrateHandEye); the translation, and the camera trajectory's scale when it is not metric, by linear least squares
-// over all pairs: (R_A − I) t_X − s R_X t_B = −t_A.
+// OpenCV's calibrateHandEye); the translation, and the camera trajectory's scale when it is not
+// metric, by linear least squares over all pairs: (R_A − I) t_X − s R_X t_B = −t_A.
 #pragma once
 
 #include <cstdint>
@@ -34,8 +34,8 @@ struct HandEyeOptions {
 
 struct HandEyeResult {
   SE3 ee_from_cam;
-  double scale = 1.0;  // camera-trajectory units → robot units (1 when metric)
-  int num_poses = 0;   // synchronised pose pairs used
+  double scale = 1.0;   // camera-trajectory units → robot units (1 when metric)
+  int num_poses = 0;    // synchronised pose pairs used
   int num_motions = 0;  // motion pairs (A, B) used
   // Residuals of A X = X B over the motion pairs.
   double rotation_rmse_deg = 0.0;

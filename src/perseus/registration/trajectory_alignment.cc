@@ -51,7 +51,8 @@ Sim3 FitSimilarity(const std::vector<SE3>& src, const std::vector<SE3>& dst,
   const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
   double scale = 1.0;
   if (options.with_scale) {
-    PERSEUS_CHECK(var_s > 1e-18, "trajectory alignment: the SLAM keyframes do not move, so the "
+    PERSEUS_CHECK(var_s > 1e-18,
+                  "trajectory alignment: the SLAM keyframes do not move, so the "
                   "scale cannot be estimated");
     double num = 0;
     for (size_t i = 0; i < src.size(); ++i) {
@@ -59,8 +60,10 @@ Sim3 FitSimilarity(const std::vector<SE3>& src, const std::vector<SE3>& dst,
       num += (dst[i].translation() - mean_d).dot(R * (src[i].translation() - mean_s));
     }
     scale = num / var_s;
-    PERSEUS_CHECK(scale > 0, "trajectory alignment: the best-fitting scale is not positive "
-                  "({}): the trajectories do not correspond", scale);
+    PERSEUS_CHECK(scale > 0,
+                  "trajectory alignment: the best-fitting scale is not positive "
+                  "({}): the trajectories do not correspond",
+                  scale);
   }
   return Sim3(scale, R, mean_d - scale * R * mean_s);
 }
@@ -91,8 +94,8 @@ TrajectoryAlignment AlignPoses(const std::vector<SE3>& src, const std::vector<SE
     for (size_t i = 0; i < n; ++i) {
       if (use[i]) used.push_back(residual[i]);
     }
-    const double threshold = std::max(options.min_inlier_threshold_mm,
-                                      options.outlier_sigmas * 1.4826 * Median(used));
+    const double threshold =
+        std::max(options.min_inlier_threshold_mm, options.outlier_sigmas * 1.4826 * Median(used));
     std::vector<bool> next(n);
     size_t count = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -150,14 +153,12 @@ TrajectoryAlignment AlignAtOffset(const Trajectory& slam, const Trajectory& base
 // an offset cannot win by declaring everything an outlier.
 double Cost(const TrajectoryAlignment& a) {
   const double outliers = a.num_pairs - a.num_inliers;
-  return (a.position_rmse_mm * a.position_rmse_mm * a.num_inliers + outliers * 1e2) /
-         a.num_pairs;
+  return (a.position_rmse_mm * a.position_rmse_mm * a.num_inliers + outliers * 1e2) / a.num_pairs;
 }
 
 }  // namespace
 
-TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam,
-                                           const Trajectory& base_from_ee,
+TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam, const Trajectory& base_from_ee,
                                            const SE3& ee_from_cam,
                                            const TrajectoryAlignmentOptions& options) {
   PERSEUS_REQUIRE(options.Check());

@@ -38,13 +38,13 @@ struct TrajectoryAlignmentOptions {
 
 struct TrajectoryAlignment {
   Sim3 base_from_slam;
-  int64_t time_offset_ns = 0;  // robot_t = slam_t + time_offset_ns
-  double position_rmse_mm = 0.0;    // over inliers
-  double rotation_rmse_deg = 0.0;   // over inliers
+  int64_t time_offset_ns = 0;      // robot_t = slam_t + time_offset_ns
+  double position_rmse_mm = 0.0;   // over inliers
+  double rotation_rmse_deg = 0.0;  // over inliers
   int num_pairs = 0;
   int num_inliers = 0;
-  std::vector<bool> inliers;        // per pair, in the order of the SLAM poses that had a match
-  std::vector<int64_t> pair_t_ns;   // SLAM time of each pair
+  std::vector<bool> inliers;       // per pair, in the order of the SLAM poses that had a match
+  std::vector<int64_t> pair_t_ns;  // SLAM time of each pair
 };
 
 // Aligns synchronised pose pairs (same instants): dst ≈ S · src for positions, and
@@ -56,8 +56,7 @@ TrajectoryAlignment AlignPoses(const std::vector<SE3>& src_world_from_cam,
 // Aligns a SLAM trajectory to the robot-held camera. SLAM poses outside the robot log's time
 // span are skipped; throws InputError if fewer than 3 overlap (naming both time spans).
 TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam_world_from_cam,
-                                           const Trajectory& base_from_ee,
-                                           const SE3& ee_from_cam,
+                                           const Trajectory& base_from_ee, const SE3& ee_from_cam,
                                            const TrajectoryAlignmentOptions& options = {});
 
 }  // namespace perseus::registration
