@@ -1,0 +1,198 @@
+#include "perseus/mapping/segmented_map.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/edge_filter.hpp>
+
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+
+namespace perseus::mapping {
+
+bool SegmentedMapOptions::Check() const {
+  return output_stride >= 1 && guided_radius >= 1 && guided_epsilon > 0 && num_neighbours >= 0 &&
+         min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
+         max_relative_depth_difference > 0 && min_inverse_depth >= 0;
+}
+
+namespace {
+
+void CheckKeyframe(const MapKeyframe& kf) {
+  const int w = kf.camera.width(), h = kf.camera.height();
+  PERSEUS_CHECK(!kf.image.empty() && kf.image.type() == CV_8UC3,
+                "map: keyframe {}: expected a BGR 8-bit image", kf.id);
+  PERSEUS_CHECK(kf.image.cols == w && kf.image.rows == h,
+                "map: keyframe {}: image is {}x{} but its camera is {}x{}", kf.id, kf.image.cols,
+                kf.image.rows, w, h);
+  PERSEUS_CHECK(!kf.inv_depth.empty() && kf.inv_depth.type() == CV_32F,
+                "map: keyframe {}: expected a CV_32F inverse depth map", kf.id);
+  PERSEUS_CHECK(kf.labels.empty() || kf.labels.type() == CV_8U,
+                "map: keyframe {}: label map must be CV_8U", kf.id);
+  PERSEUS_CHECK(kf.valid_mask.empty() || (kf.valid_mask.type() == CV_8U &&
+                                          kf.valid_mask.cols == w && kf.valid_mask.rows == h),
+                "map: keyframe {}: valid mask must be CV_8U at the image size", kf.id);
+}
+
+// Depth (not inverse) at image resolution, 0 where invalid.
+cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) {
+  cv::Mat inv = UpsampleInverseDepth(kf, options);
+  cv::Mat depth(inv.size(), CV_32F);
+  for (int v = 0; v < inv.rows; ++v) {
+    const float* src = inv.ptr<float>(v);
+    float* dst = depth.ptr<float>(v);
+    const uint8_t* valid = kf.valid_mask.empty() ? nullptr : kf.valid_mask.ptr<uint8_t>(v);
+    for (int u = 0; u < inv.cols; ++u) {
+      const bool ok = std::isfinite(src[u]) && src[u] > options.min_inverse_depth &&
+                      (valid == nullptr || valid[u] != 0);
+      dst[u] = ok ? 1.0f / src[u] : 0.0f;
+    }
+  }
+  return depth;
+}
+
+}  // namespace
+
+cv::Mat UpsampleInverseDepth(const MapKeyframe& kf, const SegmentedMapOptions& options) {
+  const cv::Size size(kf.camera.width(), kf.camera.height());
+  cv::Mat up;
+  // cv::resize aligns pixel centres ((x + 0.5) scaling), as the grid camera does.
+  cv::resize(kf.inv_depth, up, size, 0, 0, cv::INTER_LINEAR);
+  if (!options.edge_aware_upsampling) return up;
+  cv::Mat gray;
+  cv::cvtColor(kf.image, gray, cv::COLOR_BGR2GRAY);
+  gray.convertTo(gray, CV_32F, 1.0 / 255.0);
+  cv::Mat filtered;
+  cv::ximgproc::guidedFilter(gray, up, filtered, options.guided_radius, options.guided_epsilon);
+  return filtered;
+}
+
+SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
+                               const std::vector<ClassInfo>& classes,
+                               const SegmentedMapOptions& options) {
+  PERSEUS_REQUIRE(options.Check());
+  for (const MapKeyframe& kf : keyframes) CheckKeyframe(kf);
+  const int n = static_cast<int>(keyframes.size());
+
+  std::vector<cv::Mat> depth(n);
+  std::vector<SE3> cam_from_world(n);
+  tbb::parallel_for(0, n, [&](int k) {
+    depth[k] = DepthAtImage(keyframes[k], options);
+    cam_from_world[k] = keyframes[k].world_from_cam.Inverse();
+  });
+
+  std::map<uint8_t, Color8> class_color;
+  for (const ClassInfo& c : classes) class_color[c.label] = c.color;
+
+  // Each keyframe's points, then concatenated in keyframe order (deterministic).
+  std::vector<PointCloud> per_kf(n);
+  std::vector<int> considered(n, 0);
+  tbb::parallel_for(0, n, [&](int k) {
+    const MapKeyframe& kf = keyframes[k];
+    const PinholeCamera& cam = kf.camera;
+    cv::Mat labels;
+    if (!kf.labels.empty()) {
+      cv::resize(kf.labels, labels, kf.image.size(), 0, 0, cv::INTER_NEAREST);
+    }
+    const int lo = std::max(0, k - options.num_neighbours);
+    const int hi = std::min(n - 1, k + options.num_neighbours);
+    PointCloud& out = per_kf[k];
+    for (int v = 0; v < cam.height(); v += options.output_stride) {
+      const float* d_row = depth[k].ptr<float>(v);
+      for (int u = 0; u < cam.width(); u += options.output_stride) {
+        const float d = d_row[u];
+        if (d <= 0) continue;
+        ++considered[k];
+        const Vec3 p_cam(d * (u - cam.cx()) / cam.fx(), d * (v - cam.cy()) / cam.fy(), d);
+        const Vec3 p_world = kf.world_from_cam * p_cam;
+        int agree = 0;
+        for (int m = lo; m <= hi && options.min_agreeing_views > 0; ++m) {
+          if (m == k) continue;
+          const Vec3 q = cam_from_world[m] * p_world;
+          if (q.z() <= 0) continue;
+          const PinholeCamera& cm = keyframes[m].camera;
+          const int um = static_cast<int>(std::lround(cm.fx() * q.x() / q.z() + cm.cx()));
+          const int vm = static_cast<int>(std::lround(cm.fy() * q.y() / q.z() + cm.cy()));
+          if (um < 0 || vm < 0 || um >= cm.width() || vm >= cm.height()) continue;
+          const float dm = depth[m].at<float>(vm, um);
+          if (dm <= 0) continue;
+          if (std::abs(q.z() - dm) <= options.max_relative_depth_difference * dm) ++agree;
+        }
+        if (agree < options.min_agreeing_views) continue;
+        const cv::Vec3b bgr = kf.image.at<cv::Vec3b>(v, u);
+        out.points.push_back(p_world.cast<float>());
+        out.colors.push_back(Color8(bgr[2], bgr[1], bgr[0]));
+        out.labels.push_back(labels.empty() ? 0 : labels.at<uint8_t>(v, u));
+        const int neighbours = hi - lo;
+        out.confidences.push_back(neighbours > 0 ? static_cast<float>(agree) / neighbours : 1.f);
+        out.keyframes.push_back(kf.id);
+        out.pixels.push_back(static_cast<uint32_t>(v * cam.width() + u));
+      }
+    }
+  });
+
+  SegmentedMap map;
+  size_t total = 0;
+  for (const PointCloud& c : per_kf) total += c.size();
+  map.all.points.reserve(total);
+  for (int k = 0; k < n; ++k) {
+    map.all.Append(per_kf[k]);
+    map.pixels_considered += considered[k];
+  }
+  map.pixels_kept = static_cast<int>(map.all.size());
+  for (size_t i = 0; i < map.all.size(); ++i) {
+    const uint8_t label = map.all.labels[i];
+    if (label == 0) continue;
+    auto it = class_color.find(label);
+    const Color8 color = it != class_color.end() ? it->second : Color8(255, 0, 255);
+    for (PointCloud* c : {&map.target, &map.per_class[label]}) {
+      c->points.push_back(map.all.points[i]);
+      c->colors.push_back(color);
+      c->labels.push_back(label);
+      c->confidences.push_back(map.all.confidences[i]);
+      c->keyframes.push_back(map.all.keyframes[i]);
+      c->pixels.push_back(map.all.pixels[i]);
+    }
+  }
+  return map;
+}
+
+void TransformCloud(const Sim3& to_from_cloud, PointCloud* cloud) {
+  const Eigen::Matrix3f R = to_from_cloud.rotation_matrix().cast<float>();
+  const Eigen::Matrix3f sR = static_cast<float>(to_from_cloud.scale()) * R;
+  const Eigen::Vector3f t = to_from_cloud.translation().cast<float>();
+  for (auto& p : cloud->points) p = sR * p + t;
+  for (auto& nrm : cloud->normals) nrm = R * nrm;
+}
+
+void TransformMap(const Sim3& to_from_map, SegmentedMap* map) {
+  TransformCloud(to_from_map, &map->all);
+  TransformCloud(to_from_map, &map->target);
+  for (auto& [label, cloud] : map->per_class) TransformCloud(to_from_map, &cloud);
+}
+
+std::vector<std::string> WriteSegmentedMap(const std::string& dir, const SegmentedMap& map,
+                                           const std::vector<ClassInfo>& classes) {
+  EnsureWritableDirectory(dir);
+  std::vector<std::string> written;
+  WritePly(dir + "/map.ply", map.all);
+  written.push_back(dir + "/map.ply");
+  WritePly(dir + "/target.ply", map.target);
+  written.push_back(dir + "/target.ply");
+  int target_classes = 0;
+  for (const ClassInfo& c : classes) target_classes += c.label > 0;
+  if (target_classes > 1) {
+    for (const ClassInfo& c : classes) {
+      if (c.label == 0) continue;
+      auto it = map.per_class.find(c.label);
+      const std::string path = dir + "/target_" + c.name + ".ply";
+      WritePly(path, it != map.per_class.end() ? it->second : PointCloud{});
+      written.push_back(path);
+    }
+  }
+  return written;
+}
+
+}  // namespace perseus::mapping

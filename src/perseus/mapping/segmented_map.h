@@ -1,0 +1,90 @@
+// The segmented point cloud (DESIGN §7): every keyframe's grid inverse depth is upsampled to the
+// image (edge-aware, guided by the image), each pixel is kept only if its depth agrees with
+// enough neighbouring keyframes (multi-view consistency, in relative depth so the test does not
+// depend on the unit), and kept pixels are back-projected with the keyframe's rectified
+// intrinsics and `world_from_cam`. Labels come from the keyframe's label map; target classes
+// (label > 0) are also collected separately and coloured by class.
+//
+// Units: the points are in the keyframe poses' world frame and unit (SLAM's normalised scale
+// until TransformMap() carries them into millimetres).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "perseus/camera/camera_model.h"
+#include "perseus/geometry/se3.h"
+#include "perseus/geometry/sim3.h"
+#include "perseus/io/point_cloud_io.h"
+
+namespace perseus::mapping {
+
+// A segmentation class: label value, name and display colour (RGB).
+struct ClassInfo {
+  uint8_t label = 0;
+  std::string name;
+  Color8 color = Color8(255, 0, 0);
+};
+
+// One keyframe after bundle adjustment, as the map needs it.
+struct MapKeyframe {
+  uint32_t id = 0;  // stored with each point (e.g. the keyframe's frame index)
+  int64_t t_ns = 0;
+  SE3 world_from_cam;
+  PinholeCamera camera{1, 1, 1, 1, 0, 0};  // rectified intrinsics of `image`
+  cv::Mat image;                           // CV_8UC3 BGR at camera size
+  cv::Mat inv_depth;   // CV_32F inverse depth (1 / world units) on any grid; resampled to the image
+  cv::Mat labels;      // CV_8U label map (any size; nearest-neighbour to the image), or empty
+  cv::Mat valid_mask;  // CV_8U at camera size (non-zero = valid), or empty
+};
+
+struct SegmentedMapOptions {
+  // Back-project every n-th pixel in each direction (1 = every pixel).
+  int output_stride = 2;
+  // Guided-filter upsampling (edges of the inverse depth follow the image's); false = bilinear.
+  bool edge_aware_upsampling = true;
+  int guided_radius = 4;         // pixels at image resolution
+  double guided_epsilon = 1e-3;  // regularisation, image intensities in [0, 1]
+  // Multi-view filter: the keyframes within this many positions before and after are checked,
+  // and a pixel is kept when at least min_agreeing_views of them see the point at a depth within
+  // max_relative_depth_difference of their own.
+  int num_neighbours = 3;
+  int min_agreeing_views = 2;
+  double max_relative_depth_difference = 0.02;
+  // Pixels with (upsampled) inverse depth at or below this are dropped.
+  double min_inverse_depth = 1e-3;
+
+  bool Check() const;
+};
+
+struct SegmentedMap {
+  PointCloud all;                           // every kept point, colour from the image, label
+  PointCloud target;                        // points with label > 0, coloured by class
+  std::map<uint8_t, PointCloud> per_class;  // target points of each class
+  int pixels_considered = 0;
+  int pixels_kept = 0;
+};
+
+// Builds the map. Throws InputError for keyframes whose images, depths or masks are missing or
+// of the wrong type, naming the keyframe.
+SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
+                               const std::vector<ClassInfo>& classes,
+                               const SegmentedMapOptions& options = {});
+
+// The keyframe's inverse depth at image resolution (the upsampling BuildSegmentedMap uses).
+cv::Mat UpsampleInverseDepth(const MapKeyframe& keyframe, const SegmentedMapOptions& options);
+
+// Applies a similarity to every point and normal (e.g. base_from_slam, into millimetres).
+void TransformMap(const Sim3& to_from_map, SegmentedMap* map);
+void TransformCloud(const Sim3& to_from_cloud, PointCloud* cloud);
+
+// Writes map.ply, target.ply and, when there are several target classes, target_<name>.ply
+// into `dir`, each atomically. Returns the paths written.
+std::vector<std::string> WriteSegmentedMap(const std::string& dir, const SegmentedMap& map,
+                                           const std::vector<ClassInfo>& classes);
+
+}  // namespace perseus::mapping

@@ -1,0 +1,151 @@
+#include "perseus/mapping/segmented_map.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "perseus/util/check.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::mapping {
+namespace {
+
+// Keyframes looking down +z at the plane z = 10 (world units), sliding along x. The plane has a
+// disc of label 1 (radius 2 around (1, 0)) and a disc of label 2 around (-2, 1).
+constexpr double kPlaneZ = 10.0;
+
+uint8_t LabelAt(double x, double y) {
+  if (std::hypot(x - 1.0, y) < 2.0) return 1;
+  if (std::hypot(x + 2.0, y - 1.0) < 1.0) return 2;
+  return 0;
+}
+
+MapKeyframe MakeKeyframe(uint32_t id, double x_offset, int grid_stride = 8) {
+  MapKeyframe kf;
+  kf.id = id;
+  kf.t_ns = id * 100'000'000LL;
+  kf.camera = PinholeCamera(96, 96, 80, 80, 47.5, 47.5);
+  kf.world_from_cam = SE3(Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * x_offset, Vec3::UnitY())),
+                          Vec3(x_offset, 0, 0));
+  kf.image = cv::Mat(96, 96, CV_8UC3);
+  kf.labels = cv::Mat(96, 96, CV_8U);
+  const SE3 cam_from_world = kf.world_from_cam.Inverse();
+  auto plane_hit = [&](double u, double v) {
+    const Vec3 ray =
+        kf.world_from_cam.rotation() *
+        Vec3((u - kf.camera.cx()) / kf.camera.fx(), (v - kf.camera.cy()) / kf.camera.fy(), 1.0);
+    const double s = (kPlaneZ - kf.world_from_cam.translation().z()) / ray.z();
+    return Vec3(kf.world_from_cam.translation() + s * ray);
+  };
+  for (int v = 0; v < 96; ++v) {
+    for (int u = 0; u < 96; ++u) {
+      const Vec3 p = plane_hit(u, v);
+      const int c = static_cast<int>(128 + 100 * std::sin(3 * p.x()) * std::cos(2 * p.y()));
+      kf.image.at<cv::Vec3b>(v, u) = cv::Vec3b(c, c / 2, 255 - c);
+      kf.labels.at<uint8_t>(v, u) = LabelAt(p.x(), p.y());
+    }
+  }
+  // Exact inverse depth on the grid (grid pixel centres map to image pixel s (g + 0.5) − 0.5).
+  const int gw = 96 / grid_stride;
+  kf.inv_depth = cv::Mat(gw, gw, CV_32F);
+  for (int gv = 0; gv < gw; ++gv) {
+    for (int gu = 0; gu < gw; ++gu) {
+      const double u = grid_stride * (gu + 0.5) - 0.5, v = grid_stride * (gv + 0.5) - 0.5;
+      const Vec3 p_cam = cam_from_world * plane_hit(u, v);
+      kf.inv_depth.at<float>(gv, gu) = static_cast<float>(1.0 / p_cam.z());
+    }
+  }
+  return kf;
+}
+
+std::vector<MapKeyframe> MakeKeyframes(int n) {
+  std::vector<MapKeyframe> kfs;
+  for (int i = 0; i < n; ++i) kfs.push_back(MakeKeyframe(i, 0.3 * i));
+  return kfs;
+}
+
+const std::vector<ClassInfo> kClasses = {{0, "wall", Color8(200, 200, 200)},
+                                         {1, "left", Color8(255, 0, 0)},
+                                         {2, "right", Color8(0, 0, 255)}};
+
+TEST(SegmentedMap, DefaultOptionsAreValid) { EXPECT_TRUE(SegmentedMapOptions().Check()); }
+
+TEST(SegmentedMap, PointsLieOnTheSurfaceAndCarryTheirLabels) {
+  const SegmentedMap map = BuildSegmentedMap(MakeKeyframes(6), kClasses);
+  ASSERT_GT(map.all.size(), 6u * 48 * 48 / 2);  // most pixels survive the filter
+  double worst = 0;
+  int label_errors = 0;
+  for (size_t i = 0; i < map.all.size(); ++i) {
+    const Eigen::Vector3f& p = map.all.points[i];
+    worst = std::max(worst, std::abs(p.z() - kPlaneZ));
+    // Labels match the geometry away from the disc borders.
+    const uint8_t truth = LabelAt(p.x(), p.y());
+    const bool near_border = std::abs(std::hypot(p.x() - 1.0, p.y()) - 2.0) < 0.15 ||
+                             std::abs(std::hypot(p.x() + 2.0, p.y() - 1.0) - 1.0) < 0.15;
+    if (!near_border && map.all.labels[i] != truth) ++label_errors;
+  }
+  EXPECT_LT(worst, 0.02 * kPlaneZ);
+  EXPECT_EQ(label_errors, 0);
+  // Target points are the labelled ones, coloured by class.
+  size_t targets = 0;
+  for (uint8_t l : map.all.labels) targets += l > 0;
+  EXPECT_EQ(map.target.size(), targets);
+  ASSERT_EQ(map.per_class.count(1), 1u);
+  EXPECT_EQ(map.per_class.at(1).colors.front(), Color8(255, 0, 0));
+  EXPECT_EQ(map.per_class.at(1).size() + map.per_class.at(2).size(), targets);
+  // Each point keeps its keyframe and pixel.
+  EXPECT_EQ(map.all.keyframes.size(), map.all.size());
+  EXPECT_LT(map.all.pixels.back(), 96u * 96u);
+}
+
+TEST(SegmentedMap, MultiViewFilterRemovesAnInconsistentKeyframe) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(7);
+  kfs[3].inv_depth *= 1.1f;  // keyframe 3 is 10% too close: disagrees with its neighbours
+  const SegmentedMap map = BuildSegmentedMap(kfs, kClasses);
+  size_t from_bad = 0, from_good = 0;
+  for (uint32_t id : map.all.keyframes) (id == 3 ? from_bad : from_good)++;
+  EXPECT_EQ(from_bad, 0u);
+  EXPECT_GT(from_good, 5u * 48 * 48 / 2);
+
+  SegmentedMapOptions lax;
+  lax.min_agreeing_views = 0;
+  const SegmentedMap unfiltered = BuildSegmentedMap(kfs, kClasses, lax);
+  EXPECT_GT(unfiltered.all.size(), map.all.size());
+}
+
+TEST(SegmentedMap, DensityFollowsTheOutputStride) {
+  SegmentedMapOptions dense;
+  dense.output_stride = 1;
+  SegmentedMapOptions sparse;
+  sparse.output_stride = 4;
+  const auto kfs = MakeKeyframes(4);
+  const size_t n1 = BuildSegmentedMap(kfs, kClasses, dense).pixels_considered;
+  const size_t n4 = BuildSegmentedMap(kfs, kClasses, sparse).pixels_considered;
+  EXPECT_NEAR(static_cast<double>(n1) / n4, 16.0, 0.5);
+}
+
+TEST(SegmentedMap, TransformAndWriteFiles) {
+  SegmentedMap map = BuildSegmentedMap(MakeKeyframes(4), kClasses);
+  const Eigen::Vector3f before = map.all.points.front();
+  TransformMap(Sim3(25.0, Mat3::Identity(), Vec3(1, 2, 3)), &map);
+  EXPECT_TRUE(map.all.points.front().isApprox(25.0f * before + Eigen::Vector3f(1, 2, 3)));
+  const std::string dir = testing::TempDir() + "/out";
+  const auto written = WriteSegmentedMap(dir, map, kClasses);
+  EXPECT_EQ(written.size(), 4u);  // map, target, target_left, target_right
+  EXPECT_EQ(ReadPly(dir + "/target_left.ply").size(), map.per_class.at(1).size());
+  EXPECT_EQ(ReadPly(dir + "/map.ply").pixels, map.all.pixels);
+}
+
+TEST(SegmentedMap, BadKeyframesAreNamed) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(2);
+  kfs[1].inv_depth = cv::Mat();
+  try {
+    BuildSegmentedMap(kfs, kClasses);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("keyframe 1"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace perseus::mapping
