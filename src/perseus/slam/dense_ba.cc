@@ -162,6 +162,7 @@ void CheckInputs(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
 struct Linearization {
   std::vector<EdgeLinearization> edges;
   std::vector<int> pose_index;  // keyframe -> free pose slot or -1
+  std::vector<bool> fixed_depth;
   int num_free = 0;
   std::vector<std::vector<int>> edges_from;  // keyframe -> edges with that source
   std::vector<Eigen::VectorXd> C, b;         // damped depth diagonal and rhs per keyframe
@@ -198,6 +199,8 @@ void Linearize(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
   for (int k = 0; k < nk; ++k)
     if (!kfs[k].fixed) L->pose_index[k] = L->num_free++;
   L->edges_from.assign(nk, {});
+  L->fixed_depth.resize(nk);
+  for (int k = 0; k < nk; ++k) L->fixed_depth[k] = kfs[k].fixed_depth;
   for (int e = 0; e < ne; ++e) L->edges_from[edges[e].i].push_back(e);
 
   const int np = 6 * L->num_free;
@@ -284,6 +287,7 @@ bool SolveSchur(const GridCamera& cam, const std::vector<BAEdge>& edges, const L
   std::vector<Eigen::VectorXd> q(nk);
   std::vector<std::vector<int>> slots(nk);
   ForEach(nk, parallel, [&](int k) {
+    if (L.fixed_depth[k]) return;  // constant depths: no coupling, no step
     StackPoseDepthRows(L, edges, k, n, &M[k], &slots[k]);
     if (M[k].rows() == 0) return;
     // P = M C⁻¹ Mᵀ as a symmetric rank update (half the work of a general product).
@@ -327,7 +331,8 @@ bool SolveSchur(const GridCamera& cam, const std::vector<BAEdge>& edges, const L
       for (size_t a = 0; a < s.size(); ++a) xs.segment<6>(6 * a) = dx->segment<6>(6 * s[a]);
       if (!s.empty()) r.noalias() -= M[k].transpose() * xs;
     }
-    (*dd)[k] = r.cwiseQuotient(L.C[k]);
+    (*dd)[k] =
+        L.fixed_depth[k] ? Eigen::VectorXd::Zero(n) : Eigen::VectorXd(r.cwiseQuotient(L.C[k]));
   }
   summary->solve_ms += watch.ElapsedMs();
   return ok;

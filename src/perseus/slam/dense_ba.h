@@ -78,6 +78,7 @@ struct BAKeyframe {
   float* inv_depth = nullptr;              // grid size, row-major
   const float* inv_depth_prior = nullptr;  // grid size or null; entries ≤ 0 mean "no prior"
   bool fixed = false;                      // pose held constant (gauge); depths still move
+  bool fixed_depth = false;                // inverse depths held constant (motion-only BA)
 };
 
 // An edge i→j: for each grid pixel of i, the target position in j (grid pixels) and per-axis

@@ -1,0 +1,667 @@
+#include "perseus/slam/slam.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "perseus/util/bounded_queue.h"
+#include "perseus/util/check.h"
+#include "perseus/util/logging.h"
+#include "perseus/util/timer.h"
+
+namespace perseus::slam {
+namespace {
+
+// ---- Keyframe store -------------------------------------------------------------------------
+
+struct Keyframe {
+  int64_t id = 0;
+  int64_t t_ns = 0;
+  int frame_index = 0;
+  int segment = 0;
+  cv::Mat image;
+  CorrespondenceFrame corr;
+  SE3 world_from_cam;
+  std::vector<float> inv_depth;
+  std::vector<float> prior;  // empty: none; entries ≤ 0: missing
+};
+
+// A tracked frame that is not (or no longer) a keyframe, kept for the trajectory filler.
+struct FrameRecord {
+  int64_t t_ns = 0;
+  int index = 0;
+  int segment = 0;
+  bool lost = false;
+  cv::Mat gray;         // working resolution, for motion-only refinement
+  int64_t ref_id = -1;  // keyframe it was tracked against, and its pose relative to it then
+  SE3 ref_from_cam;
+};
+
+// ---- Factor graph ---------------------------------------------------------------------------
+
+struct Edge {
+  int64_t i = 0, j = 0;  // keyframe ids
+  EdgeMeasurement m;
+  int age = 0;  // updates since it was created
+  bool measured = false;
+};
+
+double MedianOf(std::vector<float> v) {
+  if (v.empty()) return 1.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+bool SlamOptions::Check() const {
+  return stride > 0 && correspondence.Check() && motion_threshold > 0 && warmup_keyframes >= 2 &&
+         window >= 3 && forced_neighbours >= 1 && updates_per_keyframe >= 1 && ba_iterations >= 1 &&
+         frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 && queue_capacity > 0 &&
+         max_lost_before_restart >= 1;
+}
+
+class Slam::Impl {
+ public:
+  Impl(const PinholeCamera& camera, const SlamOptions& options)
+      : opt_(options),
+        input_w_(camera.width()),
+        input_h_(camera.height()),
+        grid_(GridCamera::FromInput(camera.width(), camera.height(), camera.fx(), camera.fy(),
+                                    camera.cx(), camera.cy(), options.stride)),
+        estimator_(CreateFlowCorrespondence(grid_, options.correspondence)) {
+    PERSEUS_CHECK(options.Check(), "slam: invalid options");
+    PERSEUS_CHECK(!camera.has_distortion(), "slam: the SLAM camera must be an ideal pinhole");
+    if (opt_.threaded) {
+      queue_ = std::make_unique<BoundedQueue<SlamFrame>>(opt_.queue_capacity);
+      worker_ = std::thread([this] {
+        while (auto f = queue_->Pop()) Process(std::move(*f));
+      });
+    }
+  }
+
+  ~Impl() {
+    if (worker_.joinable()) {
+      queue_->Shutdown();
+      worker_.join();
+    }
+  }
+
+  void Track(SlamFrame frame) {
+    PERSEUS_CHECK(!finished_, "slam: Track() after Finish()");
+    if (queue_) {
+      queue_->Push(std::move(frame));
+    } else {
+      Process(std::move(frame));
+    }
+  }
+
+  void Finish() {
+    PERSEUS_CHECK(!finished_, "slam: Finish() called twice");
+    if (worker_.joinable()) {
+      queue_->Shutdown();
+      worker_.join();
+    }
+    finished_ = true;
+    Stopwatch watch;
+    if (opt_.global_ba) GlobalBA();
+    timing_.global_ba_s = watch.ElapsedSeconds();
+    watch.Restart();
+    FillTrajectory();
+    timing_.filler_s = watch.ElapsedSeconds();
+  }
+
+  Trajectory trajectory() const { return Trajectory(trajectory_); }
+
+  std::vector<KeyframeResult> keyframes() const {
+    std::vector<KeyframeResult> out;
+    for (const auto& kf : keyframes_) {
+      KeyframeResult r;
+      r.t_ns = kf->t_ns;
+      r.frame_index = kf->frame_index;
+      r.segment = kf->segment;
+      r.world_from_cam = Scaled(kf->world_from_cam);
+      r.inv_depth = cv::Mat(grid_.height, grid_.width, CV_32F);
+      for (int p = 0; p < grid_.size(); ++p)
+        r.inv_depth.at<float>(p) = static_cast<float>(kf->inv_depth[p] / scale_);
+      r.image = kf->image;
+      out.push_back(std::move(r));
+    }
+    return out;
+  }
+
+  const std::vector<FrameResult>& frame_results() const { return results_; }
+  const SlamTiming& timing() const { return timing_; }
+  double scale_mm() const { return scale_; }
+  bool metric() const { return metric_; }
+  int num_restarts() const { return restarts_; }
+  const GridCamera& grid() const { return grid_; }
+
+ private:
+  SE3 Scaled(const SE3& T) const { return SE3(T.rotation(), T.translation() * scale_); }
+
+  // ---- Frontend -----------------------------------------------------------------------------
+
+  void Process(SlamFrame frame) {
+    Stopwatch watch;
+    PERSEUS_CHECK(frame.image.cols == input_w_ && frame.image.rows == input_h_,
+                  "slam: frame is {}x{}, the camera is {}x{}", frame.image.cols, frame.image.rows,
+                  input_w_, input_h_);
+    PERSEUS_CHECK(results_.empty() || frame.t_ns > results_.back().t_ns,
+                  "slam: timestamps must increase ({} after {})", frame.t_ns,
+                  results_.empty() ? 0 : results_.back().t_ns);
+    FrameResult res;
+    res.t_ns = frame.t_ns;
+    const int index = static_cast<int>(results_.size());
+    CorrespondenceFrame corr =
+        MakeCorrespondenceFrame(frame.image, frame.valid, grid_, opt_.correspondence);
+    const double energy = cv::mean(corr.grad_x2)[0] + cv::mean(corr.grad_y2)[0];
+    FrameRecord rec;
+    rec.t_ns = frame.t_ns;
+    rec.index = index;
+    rec.segment = segment_;
+    if (energy < opt_.min_gradient_energy) {
+      MarkLost(&res, "no image structure (black or blurred)");
+    } else if (SegmentKeyframes() == 0) {
+      const Keyframe* kf =
+          AddKeyframe(frame, std::move(corr), index,
+                      keyframes_.empty() ? SE3() : keyframes_.back()->world_from_cam);
+      have_last_ = have_velocity_ = false;
+      Remember(kf->world_from_cam);
+      res.keyframe = true;
+      res.confident_fraction = 1.0;
+    } else {
+      const Keyframe& last = *keyframes_.back();
+      double conf = 0;
+      const SE3 pose = TrackFrame(last, corr, &res.flow_px, &conf);
+      res.confident_fraction = conf;
+      if (conf < opt_.min_confident_fraction) {
+        MarkLost(&res, "too few confident correspondences to the last keyframe");
+      } else if (res.flow_px < opt_.motion_threshold) {
+        rec.gray = corr.gray;
+        rec.ref_id = last.id;
+        rec.ref_from_cam = last.world_from_cam.Inverse() * pose;
+        lost_in_row_ = 0;
+        Remember(pose);
+      } else {
+        const double kconf = NewKeyframe(frame, std::move(corr), index, pose);
+        if (kconf < opt_.min_confident_fraction) {
+          res.confident_fraction = kconf;
+          MarkLost(&res, "new keyframe without confident correspondences");
+        } else {
+          res.keyframe = true;
+          lost_in_row_ = 0;
+          Remember(keyframes_.back()->world_from_cam);
+        }
+      }
+    }
+    rec.lost = res.status == TrackingStatus::kLost;
+    if (!res.keyframe) frames_.push_back(std::move(rec));
+    res.time_ms = watch.ElapsedMs();
+    timing_.frontend_s += res.time_ms * 1e-3;
+    ++timing_.frames;
+    results_.push_back(res);
+  }
+
+  void MarkLost(FrameResult* res, const char* reason) {
+    res->status = TrackingStatus::kLost;
+    res->reason = reason;
+    if (++lost_in_row_ >= opt_.max_lost_before_restart && SegmentKeyframes() > 0) {
+      PERSEUS_LOG_WARN("slam: {} frames lost in a row, starting map segment {}", lost_in_row_,
+                       segment_ + 1);
+      ++segment_;
+      ++restarts_;
+      have_velocity_ = false;
+      lost_in_row_ = 0;
+    }
+  }
+
+  int SegmentKeyframes() const {
+    int n = 0;
+    for (const auto& kf : keyframes_) n += kf->segment == segment_;
+    return n;
+  }
+
+  void Remember(const SE3& pose) {
+    prev_pose_ = last_pose_;
+    last_pose_ = pose;
+    have_velocity_ = have_last_;
+    have_last_ = true;
+  }
+
+  // Frame-to-keyframe tracking: predicts the pose (constant velocity), measures the edge
+  // keyframe→frame with the geometry-guided flow and refines the pose by motion-only BA.
+  // Outputs the mean measured flow (grid px, the motion filter's magnitude) and the confident
+  // fraction.
+  SE3 TrackFrame(const Keyframe& kf, const CorrespondenceFrame& corr, double* flow_px,
+                 double* confident) {
+    SE3 pose = kf.world_from_cam;
+    if (have_velocity_) {
+      pose = last_pose_ * (prev_pose_.Inverse() * last_pose_);
+    } else if (have_last_) {
+      pose = last_pose_;
+    }
+    SE3 kf_pose = kf.world_from_cam;
+    std::vector<float> depth = kf.inv_depth, dummy(grid_.size(), 1.0f);
+    EdgeMeasurement m;
+    for (int pass = 0; pass < opt_.tracking_passes; ++pass) {
+      m = estimator_->Estimate(kf.corr, corr, kf.world_from_cam, pose, kf.inv_depth.data());
+      *confident = m.confident_fraction;
+      if (m.confident_fraction < opt_.min_confident_fraction) return pose;
+      std::vector<BAKeyframe> kfs = {{&kf_pose, depth.data(), nullptr, true, true},
+                                     {&pose, dummy.data(), nullptr, false, true}};
+      std::vector<BAEdge> edges = {{0, 1, m.target.data(), m.weight.data()}};
+      DenseBAOptions ba = opt_.frontend_ba;
+      ba.iterations = opt_.tracking_iterations;
+      ba.parallel = false;
+      RunDenseBA(grid_, kfs, edges, ba);
+    }
+    double sum = 0, wsum = 0;
+    for (int v = 0, p = 0; v < grid_.height; ++v)
+      for (int u = 0; u < grid_.width; ++u, ++p) {
+        const double w = m.weight[p].sum();
+        if (w <= 0) continue;
+        sum += w * (m.target[p] - Eigen::Vector2f(u, v)).norm();
+        wsum += w;
+      }
+    *flow_px = wsum > 0 ? sum / wsum : 0.0;
+    return pose;
+  }
+
+  Keyframe* AddKeyframe(const SlamFrame& frame, CorrespondenceFrame corr, int index,
+                        const SE3& pose) {
+    auto kf = std::make_unique<Keyframe>();
+    kf->id = next_id_++;
+    kf->t_ns = frame.t_ns;
+    kf->frame_index = index;
+    kf->segment = segment_;
+    kf->image = frame.image.clone();
+    kf->corr = std::move(corr);
+    kf->world_from_cam = pose;
+    const int n = grid_.size();
+    if (!frame.depth_mm.empty()) {
+      PERSEUS_CHECK(frame.depth_mm.type() == CV_32F && frame.depth_mm.size() == frame.image.size(),
+                    "slam: depth prior must be CV_32F of the image size");
+      kf->prior = GridPrior(frame.depth_mm);
+    }
+    // Initial inverse depth: the prior where there is one, else the segment's typical value.
+    double init = 1.0;
+    if (SegmentKeyframes() > 0) init = MedianOf(keyframes_.back()->inv_depth);
+    kf->inv_depth.assign(n, static_cast<float>(init));
+    if (!kf->prior.empty()) {
+      std::vector<float> valid;
+      for (float p : kf->prior)
+        if (p > 0) valid.push_back(p);
+      const float fill = valid.empty() ? static_cast<float>(init) : MedianOf(valid);
+      for (int p = 0; p < n; ++p) kf->inv_depth[p] = kf->prior[p] > 0 ? kf->prior[p] : fill;
+    }
+    keyframes_.push_back(std::move(kf));
+    return keyframes_.back().get();
+  }
+
+  // Inverse depth prior on the grid at the normalised scale: 1/depth averaged over each cell's
+  // valid pixels; the scale is set from the first prior (median depth → 1).
+  std::vector<float> GridPrior(const cv::Mat& depth_mm) {
+    const int s = opt_.stride;
+    if (!metric_) {
+      std::vector<float> d;
+      for (int y = 0; y < depth_mm.rows; y += 4)
+        for (int x = 0; x < depth_mm.cols; x += 4) {
+          const float v = depth_mm.at<float>(y, x);
+          if (v > 0 && std::isfinite(v)) d.push_back(v);
+        }
+      if (d.size() < 16) return {};
+      scale_ = MedianOf(d);
+      metric_ = true;
+    }
+    std::vector<float> prior(grid_.size(), 0.0f);
+    for (int v = 0, p = 0; v < grid_.height; ++v)
+      for (int u = 0; u < grid_.width; ++u, ++p) {
+        double sum = 0;
+        int n = 0;
+        for (int y = v * s; y < (v + 1) * s; ++y)
+          for (int x = u * s; x < (u + 1) * s; ++x) {
+            const float d = depth_mm.at<float>(y, x);
+            if (d > 0 && std::isfinite(d)) {
+              sum += scale_ / d;
+              ++n;
+            }
+          }
+        if (2 * n >= s * s) prior[p] = static_cast<float>(sum / n);
+      }
+    return prior;
+  }
+
+  Keyframe* Find(int64_t id) const {
+    for (const auto& kf : keyframes_)
+      if (kf->id == id) return kf.get();
+    return nullptr;
+  }
+
+  bool HasEdge(int64_t i, int64_t j) const {
+    for (const Edge& e : edges_)
+      if (e.i == i && e.j == j) return true;
+    return false;
+  }
+
+  void AddEdgePair(int64_t a, int64_t b) {
+    if (!HasEdge(a, b)) edges_.push_back({a, b, {}, 0, false});
+    if (!HasEdge(b, a)) edges_.push_back({b, a, {}, 0, false});
+  }
+
+  // The keyframes of the current segment, oldest first.
+  std::vector<Keyframe*> Segment(int segment) const {
+    std::vector<Keyframe*> out;
+    for (const auto& kf : keyframes_)
+      if (kf->segment == segment) out.push_back(kf.get());
+    return out;
+  }
+
+  // Returns the best confident fraction of the new keyframe's edges.
+  double NewKeyframe(const SlamFrame& frame, CorrespondenceFrame corr, int index,
+                     const SE3& guess) {
+    Keyframe* kf = AddKeyframe(frame, std::move(corr), index, guess);
+    std::vector<Keyframe*> seg = Segment(segment_);
+    const int k = static_cast<int>(seg.size()) - 1;
+    const bool warm = k + 1 <= opt_.warmup_keyframes;
+    const int radius = warm ? opt_.warmup_edge_radius : opt_.forced_neighbours;
+    for (int d = 1; d <= radius && k - d >= 0; ++d) AddEdgePair(seg[k - d]->id, kf->id);
+    if (!warm) AddProximityEdges(seg, k);
+
+    // First update; its correspondences decide whether the keyframe is trusted at all (before
+    // any BA step could move the map).
+    const double best = Update(seg, /*reestimate_all=*/false, kf->id);
+    if (best < opt_.min_confident_fraction) {
+      RemoveKeyframe(kf->id);
+      return best;
+    }
+    for (int u = 1; u < opt_.updates_per_keyframe; ++u) Update(seg, false);
+    if (k + 1 == opt_.warmup_keyframes) {
+      for (int u = 0; u < opt_.warmup_updates; ++u) Update(seg, u < 2);
+      if (!metric_) NormaliseScale(seg);
+    }
+    MaybeRemoveRedundant(seg);
+    return best;
+  }
+
+  void AddProximityEdges(const std::vector<Keyframe*>& seg, int k) {
+    const int lo = std::max(0, k - opt_.window);
+    std::vector<std::pair<double, int>> cand;
+    for (int i = lo; i < k - opt_.forced_neighbours; ++i) {
+      const double d = 0.5 * (FrameDistance(grid_, seg[k]->world_from_cam, seg[i]->world_from_cam,
+                                            seg[k]->inv_depth.data(), opt_.frame_distance_beta) +
+                              FrameDistance(grid_, seg[i]->world_from_cam, seg[k]->world_from_cam,
+                                            seg[i]->inv_depth.data(), opt_.frame_distance_beta));
+      if (d <= opt_.proximity_distance) cand.emplace_back(d, i);
+    }
+    std::sort(cand.begin(), cand.end());
+    std::vector<int> chosen;
+    for (const auto& [d, i] : cand) {
+      if (static_cast<int>(chosen.size()) >= opt_.max_new_edge_pairs) break;
+      bool suppressed = false;
+      for (int c : chosen) suppressed |= std::abs(c - i) <= opt_.suppression_radius;
+      if (suppressed) continue;
+      chosen.push_back(i);
+      AddEdgePair(seg[i]->id, seg[k]->id);
+    }
+  }
+
+  // One update: new correspondences for the young edges of the window, then BA on the window.
+  // With check_id ≥ 0, returns the best confident fraction of that keyframe's edges and skips
+  // the BA when it is below the threshold.
+  double Update(const std::vector<Keyframe*>& seg_all, bool reestimate_all, int64_t check_id = -1) {
+    std::vector<Keyframe*> seg;
+    for (Keyframe* kf : seg_all)
+      if (Find(kf->id) != nullptr) seg.push_back(kf);
+    const int n = static_cast<int>(seg.size());
+    const int lo = std::max(0, n - opt_.window);
+    std::map<int64_t, int> slot;
+    for (int k = lo; k < n; ++k) slot[seg[k]->id] = k - lo;
+    std::vector<Edge*> active;
+    for (Edge& e : edges_) {
+      if (!slot.count(e.i) || !slot.count(e.j)) continue;
+      if (!e.measured || reestimate_all || e.age < opt_.reestimate_updates) Measure(&e);
+      ++e.age;
+      active.push_back(&e);
+    }
+    double best = 1.0;
+    if (check_id >= 0) {
+      best = 0;
+      for (const Edge* e : active)
+        if (e->i == check_id || e->j == check_id) best = std::max(best, e->m.confident_fraction);
+      if (best < opt_.min_confident_fraction) return best;
+    }
+    const int num_fixed = lo == 0 ? 1 : 2;
+    RunBA(seg, lo, n, active, slot, num_fixed, opt_.frontend_ba, opt_.ba_iterations);
+    return best;
+  }
+
+  void Measure(Edge* e) {
+    const Keyframe* a = Find(e->i);
+    const Keyframe* b = Find(e->j);
+    e->m = estimator_->Estimate(a->corr, b->corr, a->world_from_cam, b->world_from_cam,
+                                a->inv_depth.data());
+    e->measured = true;
+  }
+
+  void RunBA(const std::vector<Keyframe*>& seg, int lo, int hi, const std::vector<Edge*>& active,
+             const std::map<int64_t, int>& slot, int num_fixed, DenseBAOptions ba, int iterations) {
+    std::vector<BAKeyframe> kfs;
+    for (int k = lo; k < hi; ++k) {
+      BAKeyframe b;
+      b.world_from_cam = &seg[k]->world_from_cam;
+      b.inv_depth = seg[k]->inv_depth.data();
+      b.inv_depth_prior = seg[k]->prior.empty() ? nullptr : seg[k]->prior.data();
+      b.fixed = k - lo < num_fixed;
+      kfs.push_back(b);
+    }
+    std::vector<BAEdge> edges;
+    for (const Edge* e : active)
+      if (e->measured)
+        edges.push_back({slot.at(e->i), slot.at(e->j), e->m.target.data(), e->m.weight.data()});
+    if (edges.empty()) return;
+    ba.iterations = iterations;
+    ba.prior_weight = opt_.prior_weight;
+    RunDenseBA(grid_, kfs, edges, ba);
+  }
+
+  // Monocular: mean inverse depth 1 (DROID normalises before its global BA).
+  void NormaliseScale(const std::vector<Keyframe*>& seg) {
+    double sum = 0;
+    int n = 0;
+    for (const Keyframe* kf : seg)
+      for (float r : kf->inv_depth) sum += r, ++n;
+    if (n == 0 || sum <= 0) return;
+    const double s = sum / n;  // new inverse depth = old / s; translations × s
+    const SE3 origin = seg.front()->world_from_cam;
+    for (Keyframe* kf : seg) {
+      for (float& r : kf->inv_depth) r = static_cast<float>(r / s);
+      const SE3 rel = origin.Inverse() * kf->world_from_cam;
+      kf->world_from_cam = origin * SE3(rel.rotation(), rel.translation() * s);
+    }
+  }
+
+  void MaybeRemoveRedundant(const std::vector<Keyframe*>& seg_all) {
+    std::vector<Keyframe*> seg;
+    for (Keyframe* kf : seg_all)
+      if (Find(kf->id) != nullptr) seg.push_back(kf);
+    const int n = static_cast<int>(seg.size());
+    if (n < opt_.warmup_keyframes + 1) return;
+    Keyframe* a = seg[n - 3];
+    Keyframe* b = seg[n - 2];
+    Keyframe* c = seg[n - 1];
+    const double dab = FrameDistance(grid_, a->world_from_cam, b->world_from_cam,
+                                     a->inv_depth.data(), opt_.frame_distance_beta);
+    const double dbc = FrameDistance(grid_, b->world_from_cam, c->world_from_cam,
+                                     b->inv_depth.data(), opt_.frame_distance_beta);
+    if (dab < opt_.keyframe_removal_distance && dbc < opt_.keyframe_removal_distance) {
+      FrameRecord rec;
+      rec.t_ns = b->t_ns;
+      rec.index = b->frame_index;
+      rec.segment = b->segment;
+      rec.gray = b->corr.gray;
+      frames_.push_back(std::move(rec));
+      RemoveKeyframe(b->id);
+      AddEdgePair(a->id, c->id);
+    }
+  }
+
+  void RemoveKeyframe(int64_t id) {
+    edges_.erase(std::remove_if(edges_.begin(), edges_.end(),
+                                [&](const Edge& e) { return e.i == id || e.j == id; }),
+                 edges_.end());
+    keyframes_.erase(std::remove_if(keyframes_.begin(), keyframes_.end(),
+                                    [&](const auto& kf) { return kf->id == id; }),
+                     keyframes_.end());
+  }
+
+  // ---- Backend ------------------------------------------------------------------------------
+
+  void GlobalBA() {
+    for (int s = 0; s <= segment_; ++s) {
+      std::vector<Keyframe*> seg = Segment(s);
+      const int n = static_cast<int>(seg.size());
+      if (n < 3) continue;
+      // Proximity edges over the whole segment.
+      std::vector<std::tuple<double, int, int>> cand;
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+          const double d = FrameDistance(grid_, seg[i]->world_from_cam, seg[j]->world_from_cam,
+                                         seg[i]->inv_depth.data(), opt_.frame_distance_beta);
+          if (d <= opt_.backend_proximity_distance) cand.emplace_back(d, i, j);
+        }
+      std::sort(cand.begin(), cand.end());
+      std::vector<std::pair<int, int>> chosen;
+      int pairs = 0;
+      for (const Edge& e : edges_) pairs += Find(e.i) && Find(e.i)->segment == s;
+      pairs /= 2;
+      for (const auto& [d, i, j] : cand) {
+        if (pairs >= opt_.backend_edges_per_keyframe * n / 2) break;
+        if (HasEdge(seg[i]->id, seg[j]->id)) continue;
+        bool suppressed = false;
+        for (const auto& [a, b] : chosen)
+          suppressed |= std::abs(a - i) <= opt_.backend_suppression_radius &&
+                        std::abs(b - j) <= opt_.backend_suppression_radius;
+        if (suppressed) continue;
+        chosen.emplace_back(i, j);
+        AddEdgePair(seg[i]->id, seg[j]->id);
+        ++pairs;
+      }
+      std::map<int64_t, int> slot;
+      for (int k = 0; k < n; ++k) slot[seg[k]->id] = k;
+      for (int round = 0; round < opt_.backend_rounds; ++round) {
+        std::vector<Edge*> active;
+        for (Edge& e : edges_) {
+          if (!slot.count(e.i) || !slot.count(e.j)) continue;
+          Measure(&e);
+          active.push_back(&e);
+        }
+        RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations);
+      }
+    }
+  }
+
+  // ---- Trajectory filler --------------------------------------------------------------------
+
+  void FillTrajectory() {
+    std::vector<StampedPose> poses;
+    for (const auto& kf : keyframes_) poses.push_back({kf->t_ns, kf->world_from_cam});
+    for (const FrameRecord& f : frames_) {
+      // Neighbouring keyframes of the same segment in time.
+      const Keyframe* before = nullptr;
+      const Keyframe* after = nullptr;
+      for (const auto& kf : keyframes_) {
+        if (kf->segment != f.segment) continue;
+        if (kf->t_ns <= f.t_ns && (!before || kf->t_ns > before->t_ns)) before = kf.get();
+        if (kf->t_ns >= f.t_ns && (!after || kf->t_ns < after->t_ns)) after = kf.get();
+      }
+      if (!before && !after) continue;
+      if (!before) before = after;
+      if (!after) after = before;
+      if (f.lost && (before == after)) continue;  // a lost frame outside the map
+      const double s = after->t_ns == before->t_ns
+                           ? 0.0
+                           : double(f.t_ns - before->t_ns) / double(after->t_ns - before->t_ns);
+      SE3 pose = Interpolate(before->world_from_cam, after->world_from_cam, s);
+      if (const Keyframe* ref = f.ref_id >= 0 ? Find(f.ref_id) : nullptr)
+        pose = ref->world_from_cam * f.ref_from_cam;
+      if (opt_.refine_non_keyframes && !f.lost && !f.gray.empty())
+        pose = RefineFramePose(f, pose, before, after);
+      poses.push_back({f.t_ns, pose});
+    }
+    std::sort(poses.begin(), poses.end(),
+              [](const StampedPose& a, const StampedPose& b) { return a.t_ns < b.t_ns; });
+    trajectory_.clear();
+    for (const StampedPose& p : poses)
+      if (trajectory_.empty() || p.t_ns > trajectory_.back().t_ns)
+        trajectory_.push_back({p.t_ns, Scaled(p.pose)});
+  }
+
+  SE3 RefineFramePose(const FrameRecord& f, const SE3& guess, const Keyframe* a,
+                      const Keyframe* b) {
+    const CorrespondenceFrame fc =
+        MakeCorrespondenceFrame(f.gray, cv::Mat(), grid_, opt_.correspondence);
+    SE3 pa = a->world_from_cam, pb = b->world_from_cam, pf = guess;
+    std::vector<float> da = a->inv_depth, db = b->inv_depth, df(grid_.size(), 1.0f);
+    std::vector<EdgeMeasurement> ms;
+    ms.push_back(estimator_->Estimate(a->corr, fc, pa, pf, da.data()));
+    if (b != a) ms.push_back(estimator_->Estimate(b->corr, fc, pb, pf, db.data()));
+    std::vector<BAKeyframe> kfs = {{&pa, da.data(), nullptr, true, true},
+                                   {&pb, db.data(), nullptr, true, true},
+                                   {&pf, df.data(), nullptr, false, true}};
+    std::vector<BAEdge> edges;
+    edges.push_back({0, 2, ms[0].target.data(), ms[0].weight.data()});
+    if (ms.size() > 1) edges.push_back({1, 2, ms[1].target.data(), ms[1].weight.data()});
+    double best = 0;
+    for (const auto& m : ms) best = std::max(best, m.confident_fraction);
+    if (best < opt_.min_confident_fraction) return guess;
+    DenseBAOptions ba = opt_.backend_ba;
+    ba.iterations = opt_.non_keyframe_iterations;
+    ba.parallel = false;
+    RunDenseBA(grid_, kfs, edges, ba);
+    return pf;
+  }
+
+  SlamOptions opt_;
+  int input_w_, input_h_;
+  GridCamera grid_;
+  std::unique_ptr<CorrespondenceEstimator> estimator_;
+  SE3 last_pose_, prev_pose_;
+  bool have_last_ = false, have_velocity_ = false;
+  std::vector<std::unique_ptr<Keyframe>> keyframes_;
+  std::vector<Edge> edges_;
+  std::vector<FrameRecord> frames_;
+  std::vector<FrameResult> results_;
+  std::vector<StampedPose> trajectory_;
+  SlamTiming timing_;
+  int64_t next_id_ = 0;
+  int segment_ = 0;
+  int restarts_ = 0;
+  int lost_in_row_ = 0;
+  double scale_ = 1.0;
+  bool metric_ = false;
+  bool finished_ = false;
+  std::unique_ptr<BoundedQueue<SlamFrame>> queue_;
+  std::thread worker_;
+};
+
+Slam::Slam(const PinholeCamera& camera, const SlamOptions& options)
+    : impl_(std::make_unique<Impl>(camera, options)) {}
+Slam::~Slam() = default;
+void Slam::Track(SlamFrame frame) { impl_->Track(std::move(frame)); }
+void Slam::Finish() { impl_->Finish(); }
+Trajectory Slam::trajectory() const { return impl_->trajectory(); }
+std::vector<KeyframeResult> Slam::keyframes() const { return impl_->keyframes(); }
+const std::vector<FrameResult>& Slam::frame_results() const { return impl_->frame_results(); }
+const SlamTiming& Slam::timing() const { return impl_->timing(); }
+double Slam::scale_mm() const { return impl_->scale_mm(); }
+bool Slam::metric() const { return impl_->metric(); }
+int Slam::num_restarts() const { return impl_->num_restarts(); }
+const GridCamera& Slam::grid() const { return impl_->grid(); }
+
+}  // namespace perseus::slam

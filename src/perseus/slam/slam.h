@@ -1,0 +1,160 @@
+// The dense SLAM system (DESIGN §6): motion filter → frontend (keyframes, factor graph, windowed
+// dense BA) → backend (global BA when the stream ends) → trajectory filler (every frame's pose).
+//
+// Frames are preprocessed SLAM input (rectified pinhole camera, BGR 8-bit, size a multiple of the
+// grid stride), optionally with a depth prior in mm (CV_32F, 0 or NaN = missing) and a valid-pixel
+// mask. Internally the map lives at a normalised scale (mean inverse depth about 1); `scale_mm()`
+// converts it to millimetres where a depth prior fixed it (RGB-D mode), otherwise the map's scale
+// is arbitrary (monocular) and outputs are in SLAM units.
+//
+// Sequential mode (default) processes each frame inside Track(), deterministically. Threaded mode
+// queues frames to a worker thread (live input); Finish() drains the queue.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "perseus/camera/camera_model.h"
+#include "perseus/geometry/trajectory.h"
+#include "perseus/slam/correspondence.h"
+#include "perseus/slam/dense_ba.h"
+
+namespace perseus::slam {
+
+struct SlamOptions {
+  // Grid stride: input pixels per depth-grid pixel (8: 48×48 for 384×384 input).
+  int stride = 8;
+  CorrespondenceOptions correspondence;
+
+  // Motion filter: a frame becomes a keyframe when its mean flow from the last keyframe exceeds
+  // this (grid pixels; DROID 2.4).
+  double motion_threshold = 2.4;
+  // Frame tracking against the last keyframe: correspondence passes and motion-only BA
+  // iterations per pass.
+  int tracking_passes = 1;
+  int tracking_iterations = 3;
+  // A frame whose mean squared image gradient (gray levels² / px² at working resolution) is below
+  // this is unusable (black, heavily blurred) and reported lost.
+  double min_gradient_energy = 2.0;
+
+  // Frontend.
+  int warmup_keyframes = 8;    // initialise once this many keyframes exist
+  int warmup_edge_radius = 3;  // warm-up edges between all pairs up to this far apart
+  int warmup_updates = 8;
+  int window = 25;             // keyframes optimised by the frontend
+  int forced_neighbours = 2;   // edges to this many previous keyframes, always
+  int max_new_edge_pairs = 6;  // proximity edge pairs added per new keyframe (both directions)
+  double proximity_distance = 16.0;  // frame distance for proximity edges (grid px)
+  int suppression_radius = 1;        // no two proximity edges of a keyframe this close in index
+  int updates_per_keyframe = 2;      // one update = new correspondences + ba_iterations of BA
+  int ba_iterations = 2;
+  int reestimate_updates = 2;  // an edge's correspondence is re-measured for this many updates
+  int max_edge_age = 20;       // then its measurement is frozen (DROID: 20 updates)
+  double keyframe_removal_distance = 1.0;  // remove a keyframe closer than this to both
+                                           // neighbours (grid px)
+  double frame_distance_beta = 0.3;
+  // Tracking quality: a new keyframe with fewer confident correspondences than this (fraction of
+  // the grid, best edge) is rejected and its frame reported lost.
+  double min_confident_fraction = 0.15;
+  // After this many consecutive lost frames the frontend restarts a new map segment.
+  int max_lost_before_restart = 15;
+
+  DenseBAOptions frontend_ba;  // DROID frontend damping (defaults)
+  DenseBAOptions backend_ba = BackendBADefaults();
+
+  // Backend (global BA at Finish()).
+  bool global_ba = true;
+  double backend_proximity_distance = 22.0;
+  int backend_suppression_radius = 3;
+  int backend_edges_per_keyframe = 8;  // cap: this × number of keyframes
+  int backend_rounds = 3;              // correspondence refinement + BA rounds
+  int backend_ba_iterations = 4;
+
+  // Non-keyframe poses: SE3 interpolation, then motion-only BA against both neighbours.
+  bool refine_non_keyframes = true;
+  int non_keyframe_iterations = 4;
+
+  // RGB-D: weight of the depth prior inside BA (α at normalised scale).
+  double prior_weight = 0.05;
+
+  bool threaded = false;
+  size_t queue_capacity = 8;
+
+  static DenseBAOptions BackendBADefaults() {
+    DenseBAOptions o;
+    o.lambda = 1e-5;
+    o.pose_diagonal = 1e-2;
+    return o;
+  }
+  bool Check() const;
+};
+
+enum class TrackingStatus { kOk, kLost };
+
+struct SlamFrame {
+  cv::Mat image;     // CV_8UC3 (or CV_8UC1) SLAM input
+  cv::Mat depth_mm;  // optional CV_32F depth prior, same size; 0 or NaN = missing
+  cv::Mat valid;     // optional CV_8U valid-pixel mask, same size
+  int64_t t_ns = 0;
+};
+
+struct FrameResult {
+  int64_t t_ns = 0;
+  TrackingStatus status = TrackingStatus::kOk;
+  bool keyframe = false;
+  double time_ms = 0;  // processing time of this frame in the frontend
+  double flow_px = 0;  // motion filter's mean flow from the last keyframe (grid px)
+  double confident_fraction = 0;
+  const char* reason = "";  // why a frame was lost
+};
+
+struct KeyframeResult {
+  int64_t t_ns = 0;
+  int frame_index = 0;
+  int segment = 0;     // map segment (restarts after tracking loss)
+  SE3 world_from_cam;  // translation in output units (see SlamResult::unit)
+  cv::Mat inv_depth;   // CV_32F grid, 1 / output unit
+  cv::Mat image;       // the SLAM input image
+};
+
+struct SlamTiming {
+  double frontend_s = 0;  // all Track() work
+  double global_ba_s = 0;
+  double filler_s = 0;
+  int frames = 0;
+};
+
+class Slam {
+ public:
+  Slam(const PinholeCamera& camera, const SlamOptions& options);
+  ~Slam();
+  Slam(const Slam&) = delete;
+  Slam& operator=(const Slam&) = delete;
+
+  // Processes (or, in threaded mode, queues) one frame. Timestamps must increase.
+  void Track(SlamFrame frame);
+  // Drains the queue, runs the global BA and fills every frame's pose. Call once.
+  void Finish();
+
+  // After Finish(): every tracked frame's pose world_from_cam (lost frames interpolated where they
+  // lie between keyframes of one segment, omitted otherwise).
+  Trajectory trajectory() const;
+  std::vector<KeyframeResult> keyframes() const;
+  const std::vector<FrameResult>& frame_results() const;
+  const SlamTiming& timing() const;
+  // Millimetres per SLAM unit (1 when no depth prior was given).
+  double scale_mm() const;
+  bool metric() const;
+  int num_restarts() const;
+  const GridCamera& grid() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace perseus::slam

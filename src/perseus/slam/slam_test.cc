@@ -1,0 +1,199 @@
+#include "perseus/slam/slam.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "perseus/geometry/so3.h"
+#include "perseus/geometry/umeyama.h"
+#include "perseus/slam/synthetic_scene.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::slam {
+namespace {
+
+struct Sequence {
+  PinholeCamera camera{192, 192, 110, 110, 95.5, 95.5};
+  std::vector<SE3> poses;
+  std::vector<cv::Mat> images, depths;
+  std::vector<int64_t> t_ns;
+};
+
+// The camera advances toward the textured wall and drifts sideways, turning slightly.
+Sequence MakeSequence(int frames, Rng& rng, double noise = 1.0) {
+  SyntheticSceneOptions so;
+  so.noise_sigma = noise;
+  SyntheticScene scene(so, rng);
+  Sequence s;
+  for (int k = 0; k < frames; ++k) {
+    const double a = 0.04 * k;
+    s.poses.push_back(SE3(so3::Exp(Vec3(0.05 * std::sin(a), 0.1 * std::sin(0.7 * a), 0.05 * a)),
+                          Vec3(0.6 * std::sin(a), 0.2 * (1 - std::cos(a)), 0.02 * k)));
+    cv::Mat img, depth;
+    scene.Render(s.camera, s.poses.back(), &img, &depth, &rng);
+    s.images.push_back(img);
+    s.depths.push_back(depth);
+    s.t_ns.push_back(int64_t(k) * 33333333);
+  }
+  return s;
+}
+
+struct Ate {
+  double rmse = 0, path = 0;
+  int matched = 0;
+};
+
+Ate ComputeAte(const Trajectory& est, const Sequence& s, bool with_scale) {
+  std::vector<Vec3> src, dst;
+  Ate out;
+  for (size_t k = 0; k < s.poses.size(); ++k) {
+    const auto p = est.At(s.t_ns[k]);
+    if (!p) continue;
+    src.push_back(p->translation());
+    dst.push_back(s.poses[k].translation());
+    if (k > 0) out.path += (s.poses[k].translation() - s.poses[k - 1].translation()).norm();
+  }
+  out.matched = static_cast<int>(src.size());
+  out.rmse = AlignUmeyama(src, dst, with_scale).rmse;
+  return out;
+}
+
+SlamOptions TestOptions() {
+  // The 192×192 test input has a 24×24 grid: a lower keyframe threshold than DROID's 2.4 grid px
+  // (tuned for 48×48) keeps keyframes as far apart in the image.
+  SlamOptions o;
+  o.window = 12;
+  o.motion_threshold = 1.0;
+  return o;
+}
+
+TEST(SlamOptions, DefaultsAreValid) { EXPECT_TRUE(SlamOptions().Check()); }
+
+TEST(Slam, TracksASyntheticSequenceInRgbMode) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(50, rng);
+  Slam slam(s.camera, TestOptions());
+  for (size_t k = 0; k < s.images.size(); ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k]});
+  slam.Finish();
+  int lost = 0;
+  for (const FrameResult& r : slam.frame_results()) {
+    lost += r.status == TrackingStatus::kLost;
+    if (r.status == TrackingStatus::kLost || r.keyframe)
+      std::printf("t %.3f kf %d flow %.2f conf %.2f %s\n", r.t_ns * 1e-9, r.keyframe, r.flow_px,
+                  r.confident_fraction, r.reason);
+  }
+  EXPECT_EQ(lost, 0);
+  EXPECT_GE(slam.keyframes().size(), 5u);
+  const Ate ate = ComputeAte(slam.trajectory(), s, true);
+  EXPECT_EQ(ate.matched, 50);
+  std::printf("RGB: %zu keyframes, ATE %.4f over path %.3f (%.2f%%), frontend %.1f ms/frame\n",
+              slam.keyframes().size(), ate.rmse, ate.path, 100 * ate.rmse / ate.path,
+              1e3 * slam.timing().frontend_s / slam.timing().frames);
+  EXPECT_LT(ate.rmse, 0.02 * ate.path);
+}
+
+TEST(Slam, DepthPriorGivesMetricScale) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(40, rng);
+  Slam slam(s.camera, TestOptions());
+  // Depth in "mm": the scene unit is 10 mm; a 3% scale error on the prior.
+  for (size_t k = 0; k < s.images.size(); ++k)
+    slam.Track({s.images[k], s.depths[k] * (10.0 * 1.03), {}, s.t_ns[k]});
+  slam.Finish();
+  EXPECT_TRUE(slam.metric());
+  std::vector<Vec3> src, dst;
+  double path = 0;
+  for (size_t k = 0; k < s.poses.size(); ++k) {
+    const auto p = slam.trajectory().At(s.t_ns[k]);
+    ASSERT_TRUE(p.has_value());
+    src.push_back(p->translation());
+    dst.push_back(10.0 * s.poses[k].translation());
+    if (k > 0) path += 10.0 * (s.poses[k].translation() - s.poses[k - 1].translation()).norm();
+  }
+  const AlignmentResult sim = AlignUmeyama(src, dst, true);
+  const AlignmentResult se3 = AlignUmeyama(src, dst, false);
+  std::printf("RGB-D: scale %.4f (prior 1.03), SE3 ATE %.3f mm, Sim3 ATE %.3f mm, path %.1f mm\n",
+              1.0 / sim.dst_from_src.scale(), se3.rmse, sim.rmse, path);
+  // The map follows the prior's scale (1.03 × true) to within 1%.
+  EXPECT_NEAR(1.0 / sim.dst_from_src.scale(), 1.03, 0.01);
+  EXPECT_LT(sim.rmse, 0.02 * path);
+}
+
+TEST(Slam, BadFramesAreReportedLostAndDoNotBreakTracking) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(50, rng);
+  SlamOptions o = TestOptions();
+  Slam slam(s.camera, o);
+  std::vector<int> expected_lost;
+  for (size_t k = 0; k < s.images.size(); ++k) {
+    cv::Mat img = s.images[k];
+    if (k == 20 || k == 21) {
+      img = cv::Mat::zeros(img.size(), img.type());  // black frames
+      expected_lost.push_back(k);
+    } else if (k == 30) {
+      cv::GaussianBlur(img, img, cv::Size(0, 0), 12.0);  // heavily blurred
+      expected_lost.push_back(k);
+    }
+    slam.Track({img, {}, {}, s.t_ns[k]});
+    if (k == 35) {  // a repeated frame (new timestamp, same image)
+      slam.Track({img, {}, {}, s.t_ns[k] + 1000});
+    }
+  }
+  slam.Finish();
+  const auto& res = slam.frame_results();
+  ASSERT_EQ(res.size(), 51u);
+  for (int k : expected_lost) EXPECT_EQ(res[k].status, TrackingStatus::kLost) << "frame " << k;
+  int lost = 0;
+  for (const auto& r : res) lost += r.status == TrackingStatus::kLost;
+  EXPECT_EQ(lost, static_cast<int>(expected_lost.size()));
+  EXPECT_EQ(slam.num_restarts(), 0);
+  const Ate ate = ComputeAte(slam.trajectory(), s, true);
+  EXPECT_LT(ate.rmse, 0.03 * ate.path);
+}
+
+TEST(Slam, SuddenJumpIsLostThenRestarts) {
+  Rng rng = testing::TestRng();
+  Sequence s = MakeSequence(30, rng);
+  Rng rng2(99);
+  const Sequence other = MakeSequence(30, rng2);  // a different scene: the view jumps
+  SlamOptions o = TestOptions();
+  o.max_lost_before_restart = 5;
+  Slam slam(s.camera, o);
+  for (int k = 0; k < 15; ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k]});
+  for (int k = 15; k < 30; ++k) slam.Track({other.images[k], {}, {}, s.t_ns[k]});
+  slam.Finish();
+  const auto& res = slam.frame_results();
+  EXPECT_EQ(res[15].status, TrackingStatus::kLost);
+  EXPECT_GE(slam.num_restarts(), 1);
+  // After the restart the new segment tracks again.
+  EXPECT_EQ(res.back().status, TrackingStatus::kOk);
+  bool new_segment = false;
+  for (const auto& kf : slam.keyframes()) new_segment |= kf.segment > 0;
+  EXPECT_TRUE(new_segment);
+}
+
+TEST(Slam, ThreadedModeMatchesSequential) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(25, rng);
+  SlamOptions o = TestOptions();
+  o.global_ba = false;
+  o.frontend_ba.parallel = false;
+  Slam a(s.camera, o);
+  o.threaded = true;
+  Slam b(s.camera, o);
+  for (size_t k = 0; k < s.images.size(); ++k) {
+    a.Track({s.images[k], {}, {}, s.t_ns[k]});
+    b.Track({s.images[k], {}, {}, s.t_ns[k]});
+  }
+  a.Finish();
+  b.Finish();
+  ASSERT_EQ(a.keyframes().size(), b.keyframes().size());
+  for (size_t k = 0; k < a.keyframes().size(); ++k)
+    EXPECT_LT(
+        (a.keyframes()[k].world_from_cam.Inverse() * b.keyframes()[k].world_from_cam).Log().norm(),
+        1e-9);
+}
+
+}  // namespace
+}  // namespace perseus::slam
