@@ -1,0 +1,47 @@
+// Reconstruction metrics (closest-point distances both ways: median, Chamfer, Hausdorff,
+// coverage) of an N-point reconstruction against an N-point CT cloud, k-d trees included.
+// The default run uses 100k points; the 1M figure:
+// --benchmark_filter=SurfaceMetrics/1000000
+#include <cmath>
+
+#include <benchmark/benchmark.h>
+
+#include "perseus/eval/surface_metrics.h"
+#include "perseus/util/random.h"
+
+namespace perseus::eval {
+namespace {
+
+PointCloud Tube(Rng& rng, int64_t n, double offset) {
+  PointCloud c;
+  c.points.reserve(n);
+  for (int64_t i = 0; i < n; ++i) {
+    const double a = rng.Uniform(0, 2 * M_PI), z = rng.Uniform(0, 90);
+    const double r = 9.0 + 0.6 * std::sin(z * 1.3) + offset + rng.Normal(0, 0.1 * (offset > 0));
+    c.points.emplace_back(r * std::cos(a), r * std::sin(a), z);
+  }
+  return c;
+}
+
+void BM_SurfaceMetrics(benchmark::State& state) {
+  Rng rng(1);
+  const PointCloud ct = Tube(rng, state.range(0), 0.0);
+  const PointCloud rec = Tube(rng, state.range(0), 0.2);
+  for (auto _ : state) {
+    std::vector<float> d;
+    const SurfaceMetrics m = ComputeSurfaceMetrics(rec, ct, {}, &d);
+    benchmark::DoNotOptimize(m.chamfer_mm);
+    state.counters["chamfer_mm"] = m.chamfer_mm;
+    state.counters["coverage"] = m.coverage;
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_SurfaceMetrics)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SurfaceMetrics)
+    ->Arg(1000000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+}  // namespace
+}  // namespace perseus::eval

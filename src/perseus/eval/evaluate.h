@@ -1,0 +1,97 @@
+// One evaluation of one or several runs against the same ground truth (DESIGN §9), and the
+// report: a table in the layout of the method's Table 1 (rows: metrics, columns: runs), JSON
+// with every number, and per-run heat maps (PLY + PNG) of the closest-point distance.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "perseus/eval/heatmap.h"
+#include "perseus/eval/segmentation_precision.h"
+#include "perseus/eval/surface_metrics.h"
+#include "perseus/eval/timing.h"
+#include "perseus/eval/trajectory_metrics.h"
+#include "perseus/geometry/sim3.h"
+#include "perseus/registration/icp.h"
+
+namespace perseus::eval {
+
+enum class Placement {
+  kNone,   // the map is already in the CT frame
+  kKnown,  // a similarity read from a registration YAML (placement.h)
+  kIcp,    // ICP with scale, from the known similarity if given, else from identity
+};
+
+// The files of one run; empty strings are absent inputs.
+struct RunInputs {
+  std::string name;
+  std::string map_path;           // map.ply (required)
+  std::string target_path;        // target.ply
+  std::string trajectory_path;    // trajectory.tum
+  std::string registration_path;  // registration.yaml (for kKnown, or ICP's initial alignment)
+  std::string timing_path;        // timing.csv
+  std::string keyframes_dir;      // keyframes/ (keyframe_views_io.h)
+  std::string masks_dir;          // defaults to <keyframes>/../masks
+};
+
+// A run folder as the pipeline writes it: map.ply, target.ply, trajectory.tum,
+// registration.yaml, timing.csv, keyframes/, masks/ — the files that exist are used.
+RunInputs RunInputsFromFolder(const std::string& name, const std::string& dir);
+
+// The ground truth shared by all runs.
+struct ReferenceInputs {
+  std::string ct_path;             // ct_surface.ply (required)
+  std::string ct_target_path;      // ct_target.ply
+  std::string gt_trajectory_path;  // poses_gt.tum
+};
+
+struct EvaluateOptions {
+  Placement placement = Placement::kKnown;
+  // Field of the registration YAML (empty: ct_from_slam, base_from_slam or ct_from_map).
+  std::string registration_field;
+  IcpOptions icp;
+  SurfaceMetricsOptions surface;
+  SegmentationPrecisionOptions segmentation;
+  TrajectoryMetricsOptions trajectory;
+  HeatmapOptions heatmap;
+  // Folder for the per-run heat maps (<name>_heatmap.ply / .png); empty: none written.
+  std::string out_dir;
+  bool Check() const;
+};
+
+struct RunEvaluation {
+  std::string name;
+  std::string placement;  // "none", "known: FILE", "icp"
+  Sim3 ct_from_map;
+  std::optional<IcpResult> icp;
+  std::optional<SurfaceMetrics> map;
+  std::optional<SurfaceMetrics> target;
+  std::optional<SegmentationPrecision> segmentation;
+  std::optional<TrajectoryMetrics> trajectory;
+  std::optional<TimingSummary> timing;
+  std::string heatmap_ply, heatmap_png;
+  std::vector<std::string> warnings;
+};
+
+// The reference clouds, read once for all runs.
+struct Reference {
+  PointCloud ct;
+  std::optional<PointCloud> ct_target;
+  std::optional<Trajectory> gt_trajectory;
+};
+Reference LoadReference(const ReferenceInputs& inputs);
+
+// Evaluates one run. Throws InputError for unreadable or inconsistent inputs (an empty cloud,
+// trajectories that do not overlap, a placement that fails); warnings (units that look wrong,
+// an ICP that did not converge) go into `warnings` and the log.
+RunEvaluation EvaluateRun(const RunInputs& run, const Reference& reference,
+                          const EvaluateOptions& options);
+
+// The table: rows are metrics, columns are runs (Markdown, also readable as plain text).
+std::string FormatTable(const std::vector<RunEvaluation>& runs);
+
+// Every number, as JSON text.
+std::string FormatJson(const std::vector<RunEvaluation>& runs, const EvaluateOptions& options);
+
+}  // namespace perseus::eval

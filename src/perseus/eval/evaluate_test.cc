@@ -1,0 +1,198 @@
+#include "perseus/eval/evaluate.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "perseus/io/trajectory_io.h"
+#include "perseus/io/transform_io.h"
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::eval {
+namespace {
+
+// A bumpy tube (mm) sampled at random; points with angle in [0, 1) rad are the "target".
+PointCloud Tube(Rng& rng, int n, double radial_offset = 0.0) {
+  PointCloud c;
+  for (int i = 0; i < n; ++i) {
+    const double a = rng.Uniform(0, 2 * M_PI), z = rng.Uniform(0, 40);
+    const double r =
+        8.0 + 1.2 * std::sin(3 * a + 0.3 * z) + 0.8 * std::cos(a - 0.5) * std::sin(z / 4);
+    c.points.emplace_back((r + radial_offset) * std::cos(a) + 0.01 * z * z,
+                          (r + radial_offset) * std::sin(a), z);
+    c.labels.push_back(a < 1.0 ? 1 : 0);
+  }
+  return c;
+}
+
+PointCloud Target(const PointCloud& c) {
+  PointCloud t;
+  for (size_t i = 0; i < c.size(); ++i)
+    if (c.labels[i] == 1) {
+      t.points.push_back(c.points[i]);
+      t.labels.push_back(1);
+    }
+  return t;
+}
+
+const Sim3 kCtFromSlam(40.0, Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Vec3(0, 1, 1).normalized())),
+                       Vec3(5, 6, 7));
+
+// Writes a run folder whose map is the CT surface (resampled, optionally 0.5 mm outside it) in
+// SLAM units, with its registration, a trajectory and timings.
+void WriteRun(const std::string& dir, Rng& rng, double offset, const Sim3& registration) {
+  std::filesystem::create_directories(dir);
+  const Sim3 slam_from_ct = kCtFromSlam.Inverse();
+  PointCloud map = Tube(rng, 20000, offset);
+  for (auto& p : map.points) p = (slam_from_ct * p.cast<double>()).cast<float>();
+  WritePly(dir + "/map.ply", map);
+  WritePly(dir + "/target.ply", Target(map));
+  WriteTransformYaml(dir + "/registration.yaml", "ct_from_slam", registration.Matrix(),
+                     {{"rmse", 0.1}});
+  Trajectory traj;
+  for (int i = 0; i < 30; ++i) {
+    traj.Append(i * 40'000'000LL, slam_from_ct.TransformPose(SE3(Eigen::Quaterniond::Identity(),
+                                                                 Vec3(0, 0.1 * i, 1.0 * i))));
+  }
+  WriteTum(dir + "/trajectory.tum", traj);
+  WriteTextFileAtomically(dir + "/timing.csv",
+                          "frame,t_ns,phase,ms\n0,0,track,20\n1,1,track,30\n-1,0,global_ba,100\n");
+}
+
+struct Fixture {
+  std::string root = testing::TempDir();
+  Reference ref;
+  Fixture() {
+    Rng rng(7);
+    ref.ct = Tube(rng, 100000);
+    ref.ct_target = Target(ref.ct);
+    Trajectory gt;
+    for (int i = 0; i < 30; ++i)
+      gt.Append(i * 40'000'000LL, SE3(Eigen::Quaterniond::Identity(), Vec3(0, 0.1 * i, 1.0 * i)));
+    ref.gt_trajectory = gt;
+  }
+};
+
+TEST(Evaluate, DefaultOptionsAreValid) { EXPECT_TRUE(EvaluateOptions().Check()); }
+
+TEST(Evaluate, KnownPlacementTwoRunsSideBySide) {
+  Fixture f;
+  Rng rng = testing::TestRng();
+  WriteRun(f.root + "/exact", rng, 0.0, kCtFromSlam);
+  WriteRun(f.root + "/offset", rng, 0.5, kCtFromSlam);
+  EvaluateOptions options;
+  options.out_dir = f.root + "/out";
+  std::vector<RunEvaluation> runs;
+  for (const char* name : {"exact", "offset"})
+    runs.push_back(EvaluateRun(RunInputsFromFolder(name, f.root + "/" + name), f.ref, options));
+
+  // The resampled surface: small distances (the CT spacing), full coverage of what it sees.
+  EXPECT_LT(runs[0].map->median_mm, 0.1);
+  EXPECT_GT(runs[0].map->coverage, 0.95);
+  // 0.5 mm outside the wall (the bumps make the normal offset a little smaller).
+  EXPECT_NEAR(runs[1].map->median_mm, 0.5, 0.06);
+  EXPECT_GT(runs[1].map->chamfer_mm, runs[0].map->chamfer_mm + 0.3);
+  ASSERT_TRUE(runs[0].target.has_value());
+  EXPECT_LT(runs[0].target->median_mm, 0.1);
+  EXPECT_NEAR(runs[0].ct_from_map.scale(), 40.0, 1e-6);
+  ASSERT_TRUE(runs[0].trajectory.has_value());
+  EXPECT_LT(runs[0].trajectory->ate_rmse, 1e-3);
+  EXPECT_NEAR(runs[0].trajectory->alignment_scale, 40.0, 1e-3);
+  ASSERT_TRUE(runs[0].timing.has_value());
+  EXPECT_DOUBLE_EQ(runs[0].timing->ms_per_frame_before_global_ba, 25.0);
+  EXPECT_DOUBLE_EQ(runs[0].timing->ms_per_frame_after_global_ba, 75.0);
+  EXPECT_TRUE(runs[0].warnings.empty());
+
+  const std::string table = FormatTable(runs);
+  EXPECT_NE(table.find("| Metric"), std::string::npos) << table;
+  EXPECT_NE(table.find("exact"), std::string::npos);
+  EXPECT_NE(table.find("offset"), std::string::npos);
+  EXPECT_NE(table.find("Chamfer distance (mm)"), std::string::npos);
+  EXPECT_NE(table.find("75.0"), std::string::npos) << table;
+
+  const nlohmann::json j = nlohmann::json::parse(FormatJson(runs, options));
+  ASSERT_EQ(j["runs"].size(), 2u);
+  EXPECT_DOUBLE_EQ(j["runs"][1]["map"]["median_mm"].get<double>(), runs[1].map->median_mm);
+  EXPECT_EQ(j["heatmap_color_scale"]["max_mm"].get<double>(), 2.0);
+
+  // Heat maps: a PLY coloured by distance and a PNG.
+  const PointCloud heat = ReadPly(runs[1].heatmap_ply);
+  EXPECT_EQ(heat.size(), 20000u);
+  ASSERT_EQ(heat.colors.size(), heat.size());
+  const cv::Mat png = cv::imread(runs[1].heatmap_png);
+  EXPECT_EQ(png.cols, options.heatmap.width);
+  EXPECT_EQ(png.rows, options.heatmap.height);
+}
+
+TEST(Evaluate, IcpRecoversFromARoughRegistration) {
+  Fixture f;
+  Rng rng = testing::TestRng();
+  const Sim3 rough =
+      Sim3(1.04, Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Vec3::UnitX())), Vec3(1.5, -1, 1)) *
+      kCtFromSlam;
+  WriteRun(f.root + "/run", rng, 0.0, rough);
+  EvaluateOptions options;
+  options.placement = Placement::kKnown;
+  const RunEvaluation known =
+      EvaluateRun(RunInputsFromFolder("run", f.root + "/run"), f.ref, options);
+  options.placement = Placement::kIcp;
+  const RunEvaluation icp =
+      EvaluateRun(RunInputsFromFolder("run", f.root + "/run"), f.ref, options);
+  ASSERT_TRUE(icp.icp.has_value());
+  EXPECT_TRUE(icp.icp->IsUsable());
+  EXPECT_GT(known.map->median_mm, 0.5);
+  EXPECT_LT(icp.map->median_mm, 0.1);
+  EXPECT_NEAR(icp.ct_from_map.scale(), 40.0, 0.04);
+}
+
+TEST(Evaluate, BadInputsAreClearErrors) {
+  Fixture f;
+  Rng rng = testing::TestRng();
+  WriteRun(f.root + "/run", rng, 0.0, kCtFromSlam);
+  EvaluateOptions options;
+  RunInputs in = RunInputsFromFolder("run", f.root + "/run");
+
+  // A corrupt PLY.
+  WriteTextFileAtomically(f.root + "/run/bad.ply", "ply\nformat binary_little_endian 1.0\nelement");
+  in.map_path = f.root + "/run/bad.ply";
+  EXPECT_THROW(EvaluateRun(in, f.ref, options), InputError);
+
+  // An empty cloud.
+  WritePly(f.root + "/run/empty.ply", PointCloud());
+  in.map_path = f.root + "/run/empty.ply";
+  try {
+    EvaluateRun(in, f.ref, options);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no points"), std::string::npos) << e.what();
+  }
+
+  // Trajectories that do not overlap in time.
+  in = RunInputsFromFolder("run", f.root + "/run");
+  Trajectory late;
+  for (int i = 0; i < 5; ++i) late.Append(1'000'000'000'000LL + i, SE3());
+  WriteTum(f.root + "/run/trajectory.tum", late);
+  EXPECT_THROW(EvaluateRun(in, f.ref, options), InputError);
+
+  // Units off by 1000: a registration that leaves the map in metres.
+  in = RunInputsFromFolder("run", f.root + "/run");
+  in.trajectory_path.clear();
+  WriteTransformYaml(
+      f.root + "/run/registration.yaml", "ct_from_slam",
+      Sim3(kCtFromSlam.scale() / 1000, kCtFromSlam.rotation(), kCtFromSlam.translation() / 1000)
+          .Matrix());
+  const RunEvaluation metres = EvaluateRun(in, f.ref, options);
+  ASSERT_FALSE(metres.warnings.empty());
+  EXPECT_NE(metres.warnings[0].find("scale looks wrong"), std::string::npos);
+
+  // A missing run folder or map.
+  EXPECT_THROW(RunInputsFromFolder("x", f.root + "/nothing"), InputError);
+}
+
+}  // namespace
+}  // namespace perseus::eval

@@ -1,0 +1,115 @@
+#include "perseus/eval/placement.h"
+
+#include <cmath>
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+
+namespace perseus::eval {
+
+Sim3 SimilarityFromMatrix(const Eigen::Matrix4d& m, const std::string& where) {
+  PERSEUS_CHECK(m.allFinite(), "{}: non-finite entries", where);
+  PERSEUS_CHECK((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() < 1e-9,
+                "{}: last row must be 0 0 0 1", where);
+  const Eigen::Matrix3d A = m.topLeftCorner<3, 3>();
+  const double det = A.determinant();
+  PERSEUS_CHECK(det > 0, "{}: expected a similarity with det > 0, found det = {:.6g}", where, det);
+  const double s = std::cbrt(det);
+  const Eigen::Matrix3d R = A / s;
+  const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
+  PERSEUS_CHECK(orth < 1e-4,
+                "{}: not a similarity (rotation × scale): |RᵀR − I| = {:.3g} after removing the "
+                "scale {:.6g}",
+                where, orth, s);
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d R_clean = svd.matrixU() * svd.matrixV().transpose();
+  return Sim3(s, R_clean, m.topRightCorner<3, 1>());
+}
+
+namespace {
+
+Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& where) {
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception& e) {
+    PERSEUS_THROW_INPUT("{}: not an OpenCV matrix ({})", where, e.msg);
+  }
+  PERSEUS_CHECK(!m.empty(), "{}: expected an OpenCV matrix (!!opencv-matrix)", where);
+  m.convertTo(m, CV_64F);
+  Eigen::MatrixXd out;
+  cv::cv2eigen(m, out);
+  return out;
+}
+
+}  // namespace
+
+Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field) {
+  CheckFileExists(path, "registration file");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception& e) {
+    PERSEUS_THROW_INPUT("{}: not a valid OpenCV YAML file ({})", path, e.msg);
+  }
+  PERSEUS_CHECK(fs.isOpened(), "{}: cannot be parsed as YAML", path);
+  std::string name = field;
+  if (name.empty()) {
+    for (const char* candidate : {"ct_from_slam", "base_from_slam", "ct_from_map"}) {
+      if (!fs[candidate].empty() && !fs[candidate].isNone()) {
+        name = candidate;
+        break;
+      }
+    }
+    PERSEUS_CHECK(!name.empty(),
+                  "{}: expected a field ct_from_slam, base_from_slam or ct_from_map, found none",
+                  path);
+  }
+  const cv::FileNode node = fs[name];
+  PERSEUS_CHECK(!node.empty() && !node.isNone(), "{}: missing field '{}'", path, name);
+  const std::string where = path + ": field '" + name + "'";
+
+  Sim3 T;
+  if (node.isMap() && !node["scale"].empty()) {
+    PERSEUS_CHECK(node["scale"].isReal() || node["scale"].isInt(), "{}: 'scale' must be a number",
+                  where);
+    const double s = static_cast<double>(node["scale"]);
+    PERSEUS_CHECK(s > 0 && std::isfinite(s), "{}: expected scale > 0, found {}", where, s);
+    const Eigen::MatrixXd R = ReadMatrix(node["R"], where + ": R");
+    const Eigen::MatrixXd t = ReadMatrix(node["t"], where + ": t");
+    PERSEUS_CHECK(R.rows() == 3 && R.cols() == 3, "{}: R must be 3x3, found {}x{}", where, R.rows(),
+                  R.cols());
+    PERSEUS_CHECK(t.size() == 3, "{}: t must have 3 entries, found {}", where, t.size());
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topLeftCorner<3, 3>() = s * R;
+    m.topRightCorner<3, 1>() = Eigen::Map<const Eigen::Vector3d>(t.data());
+    T = SimilarityFromMatrix(m, where);
+  } else {
+    const Eigen::MatrixXd m = ReadMatrix(node, where);
+    PERSEUS_CHECK(m.rows() == 4 && m.cols() == 4, "{}: expected a 4x4 matrix, found {}x{}", where,
+                  m.rows(), m.cols());
+    T = SimilarityFromMatrix(m, where);
+    const cv::FileNode top_scale = fs["scale"];
+    if (!top_scale.empty() && (top_scale.isReal() || top_scale.isInt())) {
+      const double s = static_cast<double>(top_scale);
+      PERSEUS_CHECK(std::abs(s - T.scale()) <= 1e-6 * std::max(1.0, s),
+                    "{}: the matrix has scale {:.9g} but the field 'scale' says {:.9g}; write the "
+                    "scale into the matrix ([sR t])",
+                    where, T.scale(), s);
+    }
+  }
+  return T;
+}
+
+PointCloud TransformCloud(const Sim3& T, const PointCloud& cloud) {
+  PointCloud out = cloud;
+  const Eigen::Matrix3f R = T.rotation_matrix().cast<float>();
+  for (auto& p : out.points) p = (T * p.cast<double>()).cast<float>();
+  for (auto& n : out.normals) n = R * n;
+  return out;
+}
+
+}  // namespace perseus::eval

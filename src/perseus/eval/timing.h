@@ -1,0 +1,30 @@
+// Per-frame timings of a run, from `timing.csv` in the run folder (written by the pipeline).
+//
+// Format: CSV with the header `frame,t_ns,phase,ms`, one row per frame and phase:
+//   frame  int, the frame index (-1 for work not tied to a frame, e.g. the global BA)
+//   t_ns   int, the frame's timestamp (0 if none)
+//   phase  text: any name for online per-frame work (`track`, `frontend`, `mapping`, ...), or
+//          `global_ba` for the final global bundle adjustment
+//   ms     wall-clock milliseconds (≥ 0)
+// Time per frame before the global BA = sum of all non-global_ba rows / number of distinct
+// frames; after the global BA = (that sum + the global_ba rows) / number of distinct frames.
+#pragma once
+
+#include <map>
+#include <string>
+
+namespace perseus::eval {
+
+struct TimingSummary {
+  int num_frames = 0;
+  double online_ms = 0;     // sum of the per-frame phases
+  double global_ba_ms = 0;  // sum of the global_ba rows
+  double ms_per_frame_before_global_ba = 0;
+  double ms_per_frame_after_global_ba = 0;
+  std::map<std::string, double> ms_by_phase;  // totals
+};
+
+// Throws InputError naming the file and line for a missing header, a bad row or no frames.
+TimingSummary ReadTimingCsv(const std::string& path);
+
+}  // namespace perseus::eval

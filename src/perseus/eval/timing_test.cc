@@ -1,0 +1,43 @@
+#include "perseus/eval/timing.h"
+
+#include <gtest/gtest.h>
+
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::eval {
+namespace {
+
+TEST(Timing, BeforeAndAfterGlobalBa) {
+  const std::string path = testing::TempDir() + "/timing.csv";
+  WriteTextFileAtomically(path,
+                          "frame,t_ns,phase,ms\n"
+                          "0,0,track,10\n0,0,frontend,30\n"
+                          "1,40000000,track,12\n1,40000000,frontend,28\n"
+                          "2,80000000,track,11\n"
+                          "-1,0,global_ba,300\n");
+  const TimingSummary t = ReadTimingCsv(path);
+  EXPECT_EQ(t.num_frames, 3);
+  EXPECT_DOUBLE_EQ(t.online_ms, 91);
+  EXPECT_DOUBLE_EQ(t.global_ba_ms, 300);
+  EXPECT_DOUBLE_EQ(t.ms_per_frame_before_global_ba, 91.0 / 3);
+  EXPECT_DOUBLE_EQ(t.ms_per_frame_after_global_ba, 391.0 / 3);
+  EXPECT_DOUBLE_EQ(t.ms_by_phase.at("frontend"), 58);
+}
+
+TEST(Timing, BadFilesAreClearErrors) {
+  const std::string path = testing::TempDir() + "/timing.csv";
+  WriteTextFileAtomically(path, "frame,ms\n0,1\n");
+  EXPECT_THROW(ReadTimingCsv(path), InputError);
+  WriteTextFileAtomically(path, "frame,t_ns,phase,ms\n0,0,track,abc\n");
+  EXPECT_THROW(ReadTimingCsv(path), InputError);
+  WriteTextFileAtomically(path, "frame,t_ns,phase,ms\n0,0,track,-1\n");
+  EXPECT_THROW(ReadTimingCsv(path), InputError);
+  WriteTextFileAtomically(path, "frame,t_ns,phase,ms\n-1,0,global_ba,5\n");
+  EXPECT_THROW(ReadTimingCsv(path), InputError);
+  EXPECT_THROW(ReadTimingCsv(path + ".missing"), InputError);
+}
+
+}  // namespace
+}  // namespace perseus::eval
