@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
 
   // One line per subcommand (declared in commands.h).
   perseus::cli::AddCameraCommand(app);
+  perseus::cli::AddHandEyeCommand(app);
 
   app.parse_complete_callback([&] {
     perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose
