@@ -1,0 +1,141 @@
+#include "perseus/sim/dataset.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "perseus/camera/calibration_io.h"
+#include "perseus/io/point_cloud_io.h"
+#include "perseus/io/robot_log_io.h"
+#include "perseus/io/trajectory_io.h"
+#include "perseus/io/transform_io.h"
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::sim {
+namespace {
+namespace fs = std::filesystem;
+
+SimulatorOptions SmallOptions() {
+  SimulatorOptions o;
+  o.width = 160;
+  o.height = 120;
+  o.frames = 8;
+  o.mesh_spacing_mm = 0.6;
+  o.calib_images = 2;
+  return o;
+}
+
+TEST(SimulatorOptions, DefaultsAreValid) { EXPECT_TRUE(SimulatorOptions().Check()); }
+
+TEST(Dataset, WritesEveryGroundTruthFile) {
+  const std::string dir = testing::TempDir() + "/cao";
+  SimulatorOptions o = SmallOptions();
+  const DatasetSummary s = WriteDataset(o, dir);
+  EXPECT_EQ(s.frames, 8);
+  EXPECT_GE(s.min_clearance_mm, 1.0);
+  for (const char* f :
+       {"meta.yaml", "camera.yaml", "timestamps.txt", "poses_gt.tum", "robot.csv",
+        "handeye_gt.yaml", "ct_surface.ply", "ct_target.ply", "fiducials.csv", "rgb/000007.png",
+        "depth/000007.tiff", "mask/000007.png", "calib/000001.png", "calib/cam_from_board.csv"}) {
+    EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+  }
+  EXPECT_EQ(ReadTum(dir + "/poses_gt.tum").size(), 8u);
+  const CameraCalibration cal = ReadCameraCalibration(dir + "/camera.yaml");
+  EXPECT_EQ(cal.camera->name(), "fisheye");
+  EXPECT_EQ(cal.camera->width(), 160);
+  const cv::Mat depth = cv::imread(dir + "/depth/000003.tiff", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_32F);
+  EXPECT_GT(cv::countNonZero(depth > 0), 3000);
+  const PointCloud target = ReadPly(dir + "/ct_target.ply");
+  ASSERT_FALSE(target.empty());
+  EXPECT_EQ(target.labels.size(), target.size());
+  EXPECT_EQ(target.normals.size(), target.size());
+  for (uint8_t l : target.labels) ASSERT_EQ(l, 1);
+  const std::string meta = ReadTextFile(dir + "/meta.yaml");
+  for (const char* key : {"phantom: cao", "seed: 1", "units: mm", "clock_offset_ns", "base_from_ct",
+                          "square_mm", "noise_translation_mm_per_axis"}) {
+    EXPECT_NE(meta.find(key), std::string::npos) << key;
+  }
+  // No temporary folder is left beside the dataset.
+  for (const auto& e : fs::directory_iterator(fs::path(dir).parent_path())) {
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos);
+  }
+}
+
+TEST(Dataset, RobotLogWithTheHiddenHandEyeReproducesTheCameraPoses) {
+  SimulatorOptions o = SmallOptions();
+  o.frames = 30;
+  const SimulatedSequence seq = MakeSequence(o);
+  EXPECT_NEAR(seq.ee_from_cam.translation().norm(), 150.0, 8.0);
+  EXPECT_LE(std::abs(seq.clock_offset_ns), 30'000'000);
+  EXPECT_NE(seq.clock_offset_ns, 0);
+  double sum_t = 0, sum_r = 0;
+  int n = 0;
+  for (const StampedPose& sp : seq.base_from_ee.poses()) {
+    const auto cam = seq.ct_from_cam.At(sp.t_ns - seq.clock_offset_ns);
+    if (!cam) continue;
+    const SE3 predicted = seq.base_from_ct * *cam;
+    const SE3 measured = sp.pose * seq.ee_from_cam;
+    const SE3 err = predicted.Inverse() * measured;
+    sum_t += (measured.translation() - predicted.translation()).norm();
+    sum_r += err.RotationAngle() * 180 / M_PI;
+    ++n;
+  }
+  ASSERT_GT(n, 80);  // 100 Hz over about a second
+  // Noise: 0.15 mm per axis on the flange plus 0.06° per axis rotated over the 150 mm shaft.
+  EXPECT_LT(sum_t / n, 0.6);
+  EXPECT_GT(sum_t / n, 0.1);
+  EXPECT_LT(sum_r / n, 0.2);
+  // The log is at 100 Hz on its own clock.
+  const auto& p = seq.base_from_ee.poses();
+  EXPECT_EQ(p[1].t_ns - p[0].t_ns, 10'000'000);
+}
+
+std::string ReadBytes(const std::string& path) { return ReadTextFile(path); }
+
+TEST(Dataset, SameSeedGivesByteIdenticalFiles) {
+  const std::string a = testing::TempDir() + "/a", b = testing::TempDir() + "/b";
+  SimulatorOptions o = SmallOptions();
+  o.phantom = PhantomKind::kBph;
+  o.submerged = true;
+  o.frames = 3;
+  WriteDataset(o, a);
+  WriteDataset(o, b);
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(a)) {
+    if (!e.is_regular_file()) continue;
+    const std::string rel = fs::relative(e.path(), a).string();
+    EXPECT_EQ(ReadBytes(e.path().string()), ReadBytes(b + "/" + rel)) << rel;
+    ++files;
+  }
+  EXPECT_GT(files, 15);
+}
+
+TEST(Dataset, BadOptionsFailClearlyAndLeaveNothingBehind) {
+  const std::string root = testing::TempDir();
+  SimulatorOptions o = SmallOptions();
+  o.frames = 0;
+  EXPECT_THROW(WriteDataset(o, root + "/x"), InputError);
+  o = SmallOptions();
+  o.width = 8;
+  EXPECT_THROW(WriteDataset(o, root + "/x"), InputError);
+  EXPECT_FALSE(fs::exists(root + "/x"));
+  // An output folder inside a file cannot be created.
+  WriteTextFileAtomically(root + "/file", "x");
+  EXPECT_THROW(WriteDataset(SmallOptions(), root + "/file/out"), InputError);
+  // An existing dataset is not overwritten by accident.
+  fs::create_directories(root + "/exists");
+  EXPECT_THROW(WriteDataset(SmallOptions(), root + "/exists"), InputError);
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(root)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 2);  // "file" and "exists" only
+}
+
+}  // namespace
+}  // namespace perseus::sim
