@@ -24,12 +24,8 @@ int main(int argc, char** argv) {
 
   // One line per subcommand (declared in commands.h).
   perseus::cli::AddCameraCommand(app);
-  perseus::cli::AddRunCommand(app);
   perseus::cli::AddHandEyeCommand(app);
   perseus::cli::AddSimulateCommand(app);
-  perseus::cli::AddInferCommand(app);
-  perseus::cli::AddCalibrateCommand(app);
-  perseus::cli::AddUndistortCommand(app);
 
   app.parse_complete_callback([&] {
     perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose
