@@ -1,6 +1,8 @@
 #include "perseus/eval/evaluate.h"
 
+#include <cctype>
 #include <filesystem>
+#include <functional>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -181,19 +183,23 @@ std::string FormatTable(const std::vector<RunEvaluation>& runs) {
     };
   };
   std::vector<Row> rows;
+  const double threshold = runs.empty() || !runs[0].map ? 1.0 : runs[0].map->coverage_threshold_mm;
   for (bool target : {false, true}) {
-    const std::string what = target ? "Target " : "";
-    rows.push_back({what + "median distance (mm)",
+    auto label = [target](const std::string& s) {
+      return target ? "Target " + s
+                    : std::string(1, static_cast<char>(std::toupper(s[0]))) + s.substr(1);
+    };
+    rows.push_back({label("median distance (mm)"),
                     surf(target, [](const SurfaceMetrics& m) { return Fixed(m.median_mm, 3); })});
-    rows.push_back({what + "Chamfer distance (mm)",
+    rows.push_back({label("Chamfer distance (mm)"),
                     surf(target, [](const SurfaceMetrics& m) { return Fixed(m.chamfer_mm, 3); })});
-    rows.push_back({what + "Hausdorff distance (mm)", surf(target, [](const SurfaceMetrics& m) {
+    rows.push_back({label("Hausdorff distance (mm)"), surf(target, [](const SurfaceMetrics& m) {
                       return Fixed(m.hausdorff_mm, 3);
                     })});
-    rows.push_back({what + "coverage (%)", surf(target, [](const SurfaceMetrics& m) {
-                      return Fixed(100 * m.coverage, 1);
-                    })});
-    rows.push_back({what + "number of points", surf(target, [](const SurfaceMetrics& m) {
+    rows.push_back(
+        {label(fmt::format("coverage (% within {:g} mm)", threshold)),
+         surf(target, [](const SurfaceMetrics& m) { return Fixed(100 * m.coverage, 1); })});
+    rows.push_back({label("number of points"), surf(target, [](const SurfaceMetrics& m) {
                       return std::to_string(m.num_points);
                     })});
   }

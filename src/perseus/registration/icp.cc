@@ -106,10 +106,13 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
     if (normals.size() != target.size()) normals = EstimateNormals(index, options.normal_neighbors);
     const int dof = options.with_scale ? 7 : 6;
     result.converged = false;
+    double best_cost = -1;
+    Sim3 best_T = T;
     for (int it = 0; it < options.point_to_plane_iterations; ++it) {
       FindCorrespondences(src, T, index, d_end, &match);
       Mat7 H = Mat7::Zero();
       Vec7 g = Vec7::Zero();
+      double cost = 0;
       int n = 0;
       for (size_t i = 0; i < src.size(); ++i) {
         if (match[i] < 0) continue;
@@ -121,10 +124,21 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
         J << nrm, x.cross(nrm), nrm.dot(x);
         H += J * J.transpose();
         g += J * r;
+        cost += r * r;
         ++n;
       }
       ++result.iterations;
       if (n < dof) break;
+      // Converged when the cost stops decreasing (relative 1e-9): once the correspondences flip
+      // back and forth between two sets, the steps stay above the tolerance without improving.
+      // Keep the best transform seen.
+      if (best_cost >= 0 && cost >= best_cost * (1 - 1e-9)) {
+        T = best_T;
+        result.converged = true;
+        break;
+      }
+      best_cost = cost;
+      best_T = T;
       const Eigen::MatrixXd Hd = H.topLeftCorner(dof, dof);
       Eigen::MatrixXd A = Hd;
       A.diagonal() += 1e-9 * Hd.diagonal().cwiseMax(1e-12);

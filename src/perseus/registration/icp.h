@@ -30,7 +30,7 @@ struct IcpOptions {
   // start converges while the final fit is not biased by outliers (≤ max; 0 = keep max).
   double final_correspondence_distance = 0.0;
   // A stage stops when an update changes the transform by less than this (relative).
-  double convergence_tolerance = 1e-9;
+  double convergence_tolerance = 1e-7;
   // Use at most this many source points (an even stride over the cloud; deterministic).
   size_t max_source_points = 200000;
   // Neighbours for normal estimation when the target cloud has no normals.
