@@ -9,6 +9,7 @@ namespace perseus::cli {
 void AddCameraCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 void AddHandEyeCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
 // New subcommands: declare here, define in <name>_command.cc, call in main.cc.
 
 }  // namespace perseus::cli

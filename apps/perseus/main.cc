@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   perseus::cli::AddCameraCommand(app);
   perseus::cli::AddHandEyeCommand(app);
   perseus::cli::AddSimulateCommand(app);
+  perseus::cli::AddEvalCommand(app);
 
   app.parse_complete_callback([&] {
     perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose
