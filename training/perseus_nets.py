@@ -51,6 +51,27 @@ class UNet(nn.Module):
         return x
 
 
+def inline_constant_identities(onnx_path):
+    """torch.onnx shares identical constant tensors (e.g. equal folded BatchNorm biases) through
+    Identity nodes, which OpenCV 4.6's importer rejects; give each its own initializer."""
+    import onnx
+    m = onnx.load(onnx_path)
+    inits = {t.name: t for t in m.graph.initializer}
+    keep = []
+    for node in m.graph.node:
+        if node.op_type == "Identity" and node.input[0] in inits:
+            t = onnx.TensorProto()
+            t.CopyFrom(inits[node.input[0]])
+            t.name = node.output[0]
+            m.graph.initializer.append(t)
+        else:
+            keep.append(node)
+    del m.graph.node[:]
+    m.graph.node.extend(keep)
+    onnx.checker.check_model(m)
+    onnx.save(m, onnx_path)
+
+
 def export(model, example, onnx_path, ts_path, input_name="image", output_name="output"):
     """Exports to ONNX (opset 11, static shapes, BatchNorm folded, constant folding) and to
     TorchScript (traced) with the input/output shapes recorded as an extra file that the C++
@@ -62,6 +83,7 @@ def export(model, example, onnx_path, ts_path, input_name="image", output_name="
         torch.onnx.export(model, example, onnx_path, opset_version=11, input_names=[input_name],
                           output_names=[output_name], do_constant_folding=True,
                           training=torch.onnx.TrainingMode.EVAL, dynamic_axes=None)
+        inline_constant_identities(onnx_path)
         traced = torch.jit.trace(model, example)
         extra = {"perseus_io.json": json.dumps({"input_shape": list(example.shape),
                                                  "output_shape": list(out.shape)})}

@@ -10,6 +10,7 @@ void AddCameraCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 void AddHandEyeCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
+void AddInferCommand(CLI::App& app);
 // New subcommands: declare here, define in <name>_command.cc, call in main.cc.
 
 }  // namespace perseus::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   perseus::cli::AddHandEyeCommand(app);
   perseus::cli::AddSimulateCommand(app);
   perseus::cli::AddEvalCommand(app);
+  perseus::cli::AddInferCommand(app);
 
   app.parse_complete_callback([&] {
     perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose

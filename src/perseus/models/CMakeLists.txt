@@ -1,5 +1,5 @@
 set(PERSEUS_MODELS_SRCS model_card.cc network.cc onnx_network.cc input_blob.cc
-  network_models.cc precomputed.cc overlay.cc)
+  network_models.cc precomputed.cc overlay.cc frame_list.cc)
 if(PERSEUS_HAVE_TORCH)
   list(APPEND PERSEUS_MODELS_SRCS torchscript_network.cc)
 else()
@@ -8,7 +8,7 @@ endif()
 
 perseus_module(NAME models
   SRCS ${PERSEUS_MODELS_SRCS}
-  DEPS perseus::util opencv_core opencv_imgproc opencv_imgcodecs
+  DEPS perseus::camera perseus::util opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS opencv_dnn yaml-cpp nlohmann_json::nlohmann_json)
 if(PERSEUS_HAVE_TORCH)
   target_link_libraries(perseus_models PRIVATE ${TORCH_LIBRARIES})
@@ -24,3 +24,7 @@ if(PERSEUS_BUILD_BENCHMARKS)
     DIRECTORY ${PROJECT_SOURCE_DIR} APPEND PROPERTY COMPILE_DEFINITIONS
     PERSEUS_MODELS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# Preprocesses simulated datasets exactly as at run time, for training/train.py.
+add_executable(perseus_prepare_training_data tools/prepare_training_data_main.cc)
+target_link_libraries(perseus_prepare_training_data PRIVATE perseus::models CLI11::CLI11)

@@ -1,0 +1,290 @@
+#!/usr/bin/python3
+"""Trains, evaluates and exports one PERSEUS demo model on preprocessed simulator frames.
+
+    /usr/bin/python3 training/train.py --task seg-cao --data /tmp/perseus-train/prep --out models
+    /usr/bin/python3 training/train.py --task seg-bph --data /tmp/perseus-train/prep --out models
+    /usr/bin/python3 training/train.py --task depth   --data /tmp/perseus-train/prep --out models
+
+--data holds folders made by perseus_prepare_training_data (README.md): <kind>_<seed>/ for
+training, test_<kind>_<seed>/ and test_bph_sub_<seed>/ for evaluation (never trained on). The
+model is evaluated exactly as the C++ side runs it: the exported ONNX file through OpenCV DNN,
+on the 384x384 preprocessed frames, outputs resized back to 384x384 as the card says. The card
+written next to the model records the data, the seeds and the figures.
+"""
+import argparse
+import glob
+import json
+import os
+import re
+import time
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from model_card import IMAGENET_MEAN, IMAGENET_STD, write_card
+from perseus_nets import UNet, export
+
+TASKS = {
+    "seg-cao": dict(kind="cao", classes=[("background", [0, 0, 0]), ("tumour", [255, 60, 60])]),
+    "seg-bph": dict(kind="bph", classes=[("background", [0, 0, 0]), ("left_lobe", [60, 200, 255]),
+                                         ("right_lobe", [255, 200, 60]),
+                                         ("median_lobe", [200, 60, 255])]),
+    "depth": dict(kind=None),
+}
+MAX_DEPTH_MM = 200.0
+
+
+def list_sets(data, prefix_re):
+    return sorted(d for d in glob.glob(os.path.join(data, "*")) if re.match(prefix_re, os.path.basename(d)))
+
+
+def load_set(folder, size):
+    """Frames at network size (image: area, as the C++ runtime resizes; targets: nearest) and at
+    the full preprocessed size (for evaluation)."""
+    valid = cv2.imread(os.path.join(folder, "valid.png"), cv2.IMREAD_UNCHANGED) > 0
+    out = {"img": [], "mask": [], "depth": [], "img_full": [], "mask_full": [], "depth_full": []}
+    for path in sorted(glob.glob(os.path.join(folder, "rgb", "*.png"))):
+        stem = os.path.splitext(os.path.basename(path))[0]
+        img = cv2.imread(path, cv2.IMREAD_COLOR)
+        mask = cv2.imread(os.path.join(folder, "mask", stem + ".png"), cv2.IMREAD_UNCHANGED)
+        depth = cv2.imread(os.path.join(folder, "depth", stem + ".tiff"), cv2.IMREAD_UNCHANGED)
+        depth = np.where(valid, depth, 0).astype(np.float32)
+        out["img_full"].append(img)
+        out["mask_full"].append(mask)
+        out["depth_full"].append(depth)
+        out["img"].append(cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA))
+        out["mask"].append(cv2.resize(mask, (size, size), interpolation=cv2.INTER_NEAREST))
+        out["depth"].append(cv2.resize(depth, (size, size), interpolation=cv2.INTER_NEAREST))
+    return {k: np.stack(v) for k, v in out.items()}, valid
+
+
+def normalise(img_bgr_u8):
+    """N x H x W x 3 BGR uint8 -> N x 3 x H x W float tensor, as the model card says."""
+    x = img_bgr_u8[..., ::-1].astype(np.float32) * np.float32(1.0 / 255.0)
+    x = (x - np.array(IMAGENET_MEAN, np.float32)) / np.array(IMAGENET_STD, np.float32)
+    return torch.from_numpy(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
+
+
+def augment(img, mask, depth, rng, swap_lr):
+    """Photometric jitter (gain, gamma, colour cast, noise) and mirroring (left/right lobes swap)."""
+    n = img.shape[0]
+    x = img.astype(np.float32) / 255.0
+    gain = rng.uniform(0.7, 1.3, (n, 1, 1, 1)).astype(np.float32)
+    gamma = rng.uniform(0.8, 1.25, (n, 1, 1, 1)).astype(np.float32)
+    cast = rng.uniform(0.9, 1.1, (n, 1, 1, 3)).astype(np.float32)
+    x = np.clip(np.power(np.clip(x * gain * cast, 0, 1), gamma), 0, 1)
+    x = x + rng.normal(0, rng.uniform(0, 0.02), x.shape).astype(np.float32)
+    img = (np.clip(x, 0, 1) * 255.0 + 0.5).astype(np.uint8)
+    flip = rng.random(n) < 0.5
+    img[flip] = img[flip, :, ::-1]
+    mask = mask.copy()
+    depth = depth.copy()
+    mask[flip] = mask[flip, :, ::-1]
+    depth[flip] = depth[flip, :, ::-1]
+    if swap_lr:
+        m = mask[flip]
+        left, right = m == 1, m == 2
+        m[left], m[right] = 2, 1
+        mask[flip] = m
+    return img, mask, depth
+
+
+def seg_loss(logits, target, k):
+    ce = F.cross_entropy(logits, target)
+    p = logits.softmax(1)
+    onehot = F.one_hot(target, k).permute(0, 3, 1, 2).float()
+    inter = (p * onehot).sum((0, 2, 3))
+    union = p.sum((0, 2, 3)) + onehot.sum((0, 2, 3))
+    dice = 1 - ((2 * inter + 1) / (union + 1))[1:].mean()
+    return ce + dice
+
+
+def depth_loss(pred_mm, gt_mm):
+    valid = (gt_mm > 0.5) & (gt_mm < MAX_DEPTH_MM)
+    d = torch.log(pred_mm.squeeze(1).clamp_min(1e-3)) - torch.log(gt_mm.clamp_min(1e-3))
+    d = d[valid]
+    # Scale-invariant log error plus a plain L1 on log depth (the metric scale matters).
+    return d.abs().mean() + 0.5 * torch.sqrt((d ** 2).mean() - 0.85 * d.mean() ** 2 + 1e-8)
+
+
+def evaluate_onnx(onnx_path, task, sets, size, k=None):
+    """Runs the exported model through OpenCV DNN exactly as the C++ runtime does."""
+    net = cv2.dnn.readNetFromONNX(onnx_path)
+    results = {}
+    for name, (data, valid) in sets.items():
+        inter = np.zeros(k or 1)
+        union = np.zeros(k or 1)
+        absrel, delta, count = 0.0, 0.0, 0
+        times = []
+        for i in range(data["img_full"].shape[0]):
+            full = data["img_full"][i]
+            small = cv2.resize(full, (size, size), interpolation=cv2.INTER_AREA)
+            net.setInput(normalise(small[None]).numpy())
+            t = time.time()
+            out = net.forward()[0]
+            times.append(time.time() - t)
+            h, w = full.shape[:2]
+            if task.startswith("seg"):
+                z = out - out.max(0, keepdims=True)
+                p = np.exp(z)
+                p /= p.sum(0, keepdims=True)
+                up = np.stack([cv2.resize(c, (w, h), interpolation=cv2.INTER_LINEAR) for c in p])
+                pred = up.argmax(0)
+                gt = data["mask_full"][i]
+                for c in range(1, k):
+                    a, b = (pred == c) & valid, (gt == c) & valid
+                    inter[c] += (a & b).sum()
+                    union[c] += (a | b).sum()
+            else:
+                d = cv2.resize(out[0], (w, h), interpolation=cv2.INTER_LINEAR)
+                gt = data["depth_full"][i]
+                m = valid & (gt > 0.5) & (gt < MAX_DEPTH_MM) & np.isfinite(d)
+                ratio = d[m] / gt[m]
+                absrel += np.abs(d[m] - gt[m]).__truediv__(gt[m]).sum()
+                delta += (np.maximum(ratio, 1 / ratio) < 1.25).sum()
+                count += m.sum()
+        if task.startswith("seg"):
+            results[name] = {"iou": [float(inter[c] / max(union[c], 1)) for c in range(1, k)]}
+        else:
+            results[name] = {"abs_rel": float(absrel / count), "delta_1.25": float(delta / count)}
+        results[name]["frames"] = int(data["img_full"].shape[0])
+        results[name]["cv_dnn_ms"] = float(np.median(times) * 1e3)
+    return results
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--task", choices=sorted(TASKS), required=True)
+    ap.add_argument("--data", default="/tmp/perseus-train/prep")
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "models"))
+    ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--channels", default="8,16,32,64")
+    ap.add_argument("--minutes", type=float, default=8.0, help="training time budget")
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--crop", type=int, default=96,
+                    help="train on random crops of this size (same scale) first: cheaper steps")
+    ap.add_argument("--full-frac", type=float, default=0.35,
+                    help="last fraction of the budget trained on whole frames")
+    ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    cv2.setNumThreads(args.threads)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    spec = TASKS[args.task]
+    kind = spec["kind"]
+    size = args.size
+    channels = tuple(int(c) for c in args.channels.split(","))
+
+    train_re = rf"^{kind}_\d+$" if kind else r"^(cao|bph)_\d+$"
+    train_dirs = list_sets(args.data, train_re)
+    test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
+    if not train_dirs:
+        raise SystemExit(f"no training folders ({train_re}) in {args.data}")
+    print("train:", [os.path.basename(d) for d in train_dirs])
+    train = [load_set(d, size)[0] for d in train_dirs]
+    img = np.concatenate([t["img"] for t in train])
+    mask = np.concatenate([t["mask"] for t in train]).astype(np.int64)
+    depth = np.concatenate([t["depth"] for t in train])
+    del train
+    n = img.shape[0]
+    print(f"{n} training frames at {size}x{size}")
+
+    if kind:
+        k = len(spec["classes"])
+        model = UNet(k, channels=channels)
+    else:
+        k = None
+        model = UNet(1, channels=channels, out_kind="depth_mm", depth_unit_mm=20.0)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
+    budget = args.minutes * 60.0
+    start = time.time()
+    step, losses = 0, []
+    model.train()
+    while time.time() - start < budget:
+        idx = rng.choice(n, args.batch, replace=False)
+        frac = (time.time() - start) / budget
+        bi, bm, bd = img[idx], mask[idx], depth[idx]
+        if args.crop < size and frac < 1.0 - args.full_frac:
+            y0, x0 = rng.integers(0, size - args.crop + 1, 2)
+            sl = (slice(None), slice(y0, y0 + args.crop), slice(x0, x0 + args.crop))
+            bi, bm, bd = bi[sl], bm[sl], bd[sl]
+        bi, bm, bd = augment(bi, bm, bd, rng, swap_lr=(kind == "bph"))
+        x = normalise(bi)
+        for g in opt.param_groups:  # cosine decay over the time budget
+            g["lr"] = args.lr * 0.5 * (1 + np.cos(np.pi * min(frac, 1.0)))
+        y = model(x)
+        if kind:
+            loss = seg_loss(y, torch.from_numpy(np.ascontiguousarray(bm)), k)
+        else:
+            loss = depth_loss(y, torch.from_numpy(np.ascontiguousarray(bd)))
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss))
+        step += 1
+        if step % 50 == 0:
+            print(f"step {step}  {time.time() - start:6.0f} s  loss {np.mean(losses[-50:]):.4f}", flush=True)
+    train_s = time.time() - start
+    model.eval()
+
+    name = {"seg-cao": "perseus_seg_cao", "seg-bph": "perseus_seg_bph", "depth": "perseus_depth"}[args.task]
+    os.makedirs(args.out, exist_ok=True)
+    onnx_path = os.path.join(args.out, name + ".onnx")
+    ts_path = os.path.join(args.out, name + ".pt")
+    example = torch.zeros(1, 3, size, size)
+    export(model, example, onnx_path, ts_path)
+
+    test_dirs = list_sets(args.data, test_re)
+    print("test: ", [os.path.basename(d) for d in test_dirs])
+    tests = {os.path.basename(d): load_set(d, size) for d in test_dirs}
+    results = evaluate_onnx(onnx_path, args.task, tests, size, k)
+    print(json.dumps(results, indent=1))
+
+    training = {
+        "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} "
+                  f"--minutes {args.minutes} --batch {args.batch} --crop {args.crop} "
+                  f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed}",
+        "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
+                "(default Preprocessor, 384x384)",
+        "train_sets": [os.path.basename(d) for d in train_dirs],
+        "train_frames": int(n),
+        "steps": step,
+        "train_seconds": round(train_s),
+        "final_loss": round(float(np.mean(losses[-50:])), 4),
+        "architecture": f"U-Net, channels {list(channels)}, {sum(p.numel() for p in model.parameters())} parameters",
+    }
+    evaluation = {}
+    for set_name, r in results.items():
+        if kind:
+            evaluation[set_name] = {"frames": r["frames"], **{
+                f"iou_{spec['classes'][c + 1][0]}": round(v, 4) for c, v in enumerate(r["iou"])}}
+        else:
+            evaluation[set_name] = {"frames": r["frames"], "abs_rel": round(r["abs_rel"], 4),
+                                    "delta_1.25": round(r["delta_1.25"], 4)}
+    evaluation["protocol"] = ("held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, "
+                              "inside the valid aperture mask" + ("" if kind else
+                              f", ground truth depth in (0.5, {MAX_DEPTH_MM:.0f}) mm"))
+    for runtime, fname, suffix in (("onnx", name + ".onnx", ""), ("torchscript", name + ".pt", "_ts")):
+        common = dict(name=name, runtime=runtime, model=fname, width=size, height=size,
+                      resize="area", resize_back="linear", training=training, evaluation=evaluation)
+        if kind:
+            write_card(os.path.join(args.out, name + suffix + ".yaml"), task="segmentation",
+                       output_kind="logits",
+                       classes=[{"name": c, "color": col} for c, col in spec["classes"]],
+                       description=f"PERSEUS demo segmentation of the {kind.upper()} phantom "
+                                   "(simulator-trained; labels as the simulator's)", **common)
+        else:
+            write_card(os.path.join(args.out, name + suffix + ".yaml"), task="depth",
+                       output_kind="depth_mm", min_depth_mm=0.5, max_depth_mm=500.0,
+                       description="PERSEUS demo metric depth (mm, z in the rectified camera) for "
+                                   "the CAO and BPH phantoms (simulator-trained)", **common)
+    print("wrote", os.path.join(args.out, name + ".yaml"))
+
+
+if __name__ == "__main__":
+    main()
