@@ -9,6 +9,10 @@ perseus_test(NAME eval
        placement_test.cc timing_test.cc evaluate_test.cc
   DEPS perseus::eval opencv_imgcodecs)
 perseus_benchmark(SRCS eval_benchmark.cc DEPS perseus::eval)
+# On the simulator's ground truth (needs the sim module, layer 4; tests may link it).
+if(TARGET perseus_sim)
+  perseus_test(NAME sim_ground_truth SRCS sim_ground_truth_test.cc DEPS perseus::eval perseus::sim)
+endif()
 
 # CLI tests: a generated fixture, then `perseus eval` on it (the perseus target is defined in
 # apps/perseus, which is processed later; add_test resolves target names at generation time).

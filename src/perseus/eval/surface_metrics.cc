@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <memory>
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
 #include <Eigen/Geometry>
 
@@ -66,8 +68,14 @@ SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const Poi
   }
   m.point_to_plane = use_plane;
 
+  // Both k-d trees at once (the builds are sequential inside nanoflann).
+  std::unique_ptr<PointIndex> ct_tree, rec_tree;
+  tbb::parallel_invoke([&] { ct_tree = std::make_unique<PointIndex>(ct.points); },
+                       [&] { rec_tree = std::make_unique<PointIndex>(reconstruction.points); });
+  const PointIndex& ct_index = *ct_tree;
+  const PointIndex& rec_index = *rec_tree;
+
   // Reconstruction → CT.
-  const PointIndex ct_index(ct.points);
   std::vector<float> d(reconstruction.size());
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, d.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
@@ -110,7 +118,6 @@ SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const Poi
   m.p90_mm = quantile(0.9);
 
   // Coverage: CT → reconstruction, a ball query that stops at the first point found.
-  const PointIndex rec_index(reconstruction.points);
   const float radius = static_cast<float>(options.coverage_threshold_mm);
   const size_t covered = tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, ct.size(), 4096), size_t{0},
