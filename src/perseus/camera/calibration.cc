@@ -53,7 +53,8 @@ struct Solve {
 };
 
 Solve RunCalibration(const CalibrationOptions& o, const cv::Size& size,
-                     const std::vector<std::vector<cv::Point2f>>& corners, bool check_cond) {
+                     const std::vector<std::vector<cv::Point2f>>& corners, bool check_cond,
+                     bool fix_high_order) {
   const std::vector<cv::Point3d> board = BoardPoints(o.board);
   Solve s;
   if (o.model == CameraModelType::kFisheye) {
@@ -62,6 +63,7 @@ Solve RunCalibration(const CalibrationOptions& o, const cv::Size& size,
     for (const auto& c : corners) img.emplace_back(c.begin(), c.end());
     int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
     if (check_cond) flags |= cv::fisheye::CALIB_CHECK_COND;
+    if (fix_high_order) flags |= cv::fisheye::CALIB_FIX_K3 | cv::fisheye::CALIB_FIX_K4;
     cv::Mat K, D;
     cv::fisheye::calibrate(
         obj, img, size, K, D, s.rvecs, s.tvecs, flags,
@@ -148,8 +150,11 @@ bool CalibrationOptions::Check() const {
   PERSEUS_CHECK_GE(min_outlier_rms_px, 0.0, "calibration: min_outlier_rms_px");
   PERSEUS_CHECK_GE(max_outlier_rounds, 0, "calibration: max_outlier_rounds");
   PERSEUS_CHECK_GE(duplicate_px, 0.0, "calibration: duplicate_px");
+  PERSEUS_CHECK_GE(duplicate_grey, 0.0, "calibration: duplicate_grey");
   PERSEUS_CHECK(min_board_area >= 0 && min_board_area < 1, "calibration: min_board_area in [0, 1)");
   PERSEUS_CHECK(min_coverage >= 0 && min_coverage <= 1, "calibration: min_coverage in [0, 1]");
+  PERSEUS_CHECK(full_model_min_reach >= 0 && full_model_min_reach <= 1,
+                "calibration: full_model_min_reach in [0, 1]");
   PERSEUS_CHECK(min_edge_coverage >= 0 && min_edge_coverage <= 1,
                 "calibration: min_edge_coverage in [0, 1]");
   return true;
@@ -282,9 +287,21 @@ const CalibrationView& CheckerboardCalibrator::AddImage(const std::string& name,
   } else {
     cv::max(max_image_, grey, max_image_);
   }
-  const BoardDetection det = DetectCheckerboard(grey, options_.board);
   CalibrationView view;
   view.name = name;
+  cv::Mat thumb;
+  cv::resize(grey, thumb, cv::Size(64, std::max(1, 64 * grey.rows / grey.cols)), 0, 0,
+             cv::INTER_AREA);
+  thumb.convertTo(thumb, CV_32F);
+  if (!last_thumb_.empty() && !views_.empty() &&
+      cv::norm(thumb, last_thumb_, cv::NORM_L1) / thumb.total() < options_.duplicate_grey) {
+    last_thumb_ = thumb;
+    view.status = "near-duplicate of " + views_.back().name + " (image unchanged)";
+    views_.push_back(std::move(view));
+    return views_.back();
+  }
+  last_thumb_ = thumb;
+  const BoardDetection det = DetectCheckerboard(grey, options_.board);
   if (det.found) {
     view.corners = det.corners;
     view.method = det.method;
@@ -339,6 +356,33 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
   };
   PERSEUS_CHECK(!views.empty(), "calibration: no images given");
 
+  // The field of view (for the coverage and the reach of the corners).
+  result.circle = options_.circle;
+  if (!result.circle.valid() && !max_image_.empty()) {
+    result.circle = DetectEndoscopeCircle(max_image_);
+  }
+  Vec2 centre((image_size_.width - 1) / 2.0, (image_size_.height - 1) / 2.0);
+  double radius = 0.5 * std::hypot(image_size_.width, image_size_.height);
+  if (result.circle.valid()) {
+    centre = Vec2(result.circle.cx, result.circle.cy);
+    radius = result.circle.radius;
+  }
+  // Corners that never reach the outer field of view leave the highest-order distortion terms
+  // unconstrained: they then fit the centre and extrapolate wildly towards the rim, so they
+  // are fixed at zero.
+  double reach = 0;
+  for (int i : active()) {
+    for (const cv::Point2f& p : views[i].corners) {
+      reach = std::max(reach, (Vec2(p.x, p.y) - centre).norm() / radius);
+    }
+  }
+  const bool fix_high_order = reach < options_.full_model_min_reach;
+  if (fix_high_order) {
+    result.warnings.push_back(
+        fmt::format("the corners reach only {:.0f}% of the field-of-view radius: {} fixed at 0",
+                    100 * reach, options_.model == CameraModelType::kFisheye ? "k3 and k4" : "k3"));
+  }
+
   Solve solve;
   std::vector<int> idx = active();
   for (int round = 0;; ++round) {
@@ -350,7 +394,7 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
       corners.clear();
       for (int i : idx) corners.push_back(views[i].corners);
       try {
-        solve = RunCalibration(options_, image_size_, corners, true);
+        solve = RunCalibration(options_, image_size_, corners, true, fix_high_order);
         solved = true;
       } catch (const cv::Exception& e) {
         const int bad = IllConditionedView(e);
@@ -367,7 +411,7 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
             if (m != k) rest.push_back(views[idx[m]].corners);
           }
           try {
-            RunCalibration(options_, image_size_, rest, true);
+            RunCalibration(options_, image_size_, rest, true, fix_high_order);
             culprit = static_cast<int>(k);
           } catch (const cv::Exception&) {
           }
@@ -426,16 +470,8 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
   result.num_used = static_cast<int>(idx.size());
 
   // Coverage of the field of view.
-  result.circle = options_.circle;
-  if (!result.circle.valid() && !max_image_.empty()) {
-    result.circle = DetectEndoscopeCircle(max_image_);
-  }
   cv::Mat fov = cv::Mat::zeros(image_size_, CV_8U);
-  Vec2 centre((image_size_.width - 1) / 2.0, (image_size_.height - 1) / 2.0);
-  double radius = 0.5 * std::hypot(image_size_.width, image_size_.height);
   if (result.circle.valid()) {
-    centre = Vec2(result.circle.cx, result.circle.cy);
-    radius = result.circle.radius;
     cv::circle(fov, cv::Point(cvRound(centre.x()), cvRound(centre.y())), cvRound(radius),
                cv::Scalar(255), cv::FILLED);
   } else {

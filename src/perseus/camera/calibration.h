@@ -73,6 +73,9 @@ struct CalibrationOptions {
   // A view whose corners move on average less than this (px) from an accepted view is a
   // near-duplicate (a still camera in a video) and is skipped.
   double duplicate_px = 3.0;
+  // An image whose 64-px-wide thumbnail differs from the previous image's by less than this
+  // mean grey level is a near-duplicate too, skipped before the (slow) board detection.
+  double duplicate_grey = 1.0;
   // A view whose corners span less than this share of the image area is too small to constrain
   // anything and is dropped.
   double min_board_area = 0.004;
@@ -81,6 +84,10 @@ struct CalibrationOptions {
   // reached in this share of its sectors.
   double min_coverage = 0.5;
   double min_edge_coverage = 0.5;
+  // The highest-order distortion terms (fisheye k3, k4; pinhole k3) are estimated only when
+  // some corner lies beyond this share of the field-of-view radius; otherwise nothing
+  // constrains them and they are fixed at 0 (reported as a warning).
+  double full_model_min_reach = 0.7;
   // Field of view used for the coverage (raw pixels); invalid: detected from the images, and if
   // there is no border, the whole image.
   EndoscopeCircle circle;
@@ -136,7 +143,8 @@ class CheckerboardCalibrator {
 
   CalibrationOptions options_;
   cv::Size image_size_;
-  cv::Mat max_image_;  // grey per-pixel maximum of the images (background, circle detection)
+  cv::Mat max_image_;   // grey per-pixel maximum of the images (background, circle detection)
+  cv::Mat last_thumb_;  // thumbnail of the previous image (duplicate check)
   std::vector<CalibrationView> views_;
 };
 

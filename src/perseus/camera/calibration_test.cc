@@ -381,9 +381,12 @@ TEST(Calibration, ClearErrors) {
     calib.Calibrate();
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("board was found in 0 of 3 images"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("board was found in 0 of 3 images and 0 views are usable"),
+              std::string::npos)
         << e.what();
   }
+  // An unchanged image (a still video) is skipped before detection.
+  EXPECT_EQ(calib.views()[1].status, "near-duplicate of img0.png (image unchanged)");
   // Images of different sizes.
   try {
     calib.AddImage("big.png", cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(0)));

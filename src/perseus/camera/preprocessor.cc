@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <regex>
 
 #include <Eigen/QR>
 #include <opencv2/imgproc.hpp>
@@ -38,6 +39,18 @@ bool FitCircle(const std::vector<Vec2>& pts, const std::vector<int>& idx, Vec2* 
 }
 
 }  // namespace
+
+EndoscopeCircle ParseEndoscopeCircle(const std::string& text, const std::string& what) {
+  if (text == "none") return {};
+  static const std::regex re("^\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*$");
+  std::smatch m;
+  PERSEUS_CHECK(std::regex_match(text, m, re), "{}: expected none or CX,CY,R (px), found '{}'",
+                what, text);
+  EndoscopeCircle c{std::stod(m[1]), std::stod(m[2]), std::stod(m[3])};
+  PERSEUS_CHECK(c.radius > 0 && std::isfinite(c.cx) && std::isfinite(c.cy),
+                "{}: expected a positive radius and a finite centre, found '{}'", what, text);
+  return c;
+}
 
 bool CircleDetectionOptions::Check() const {
   PERSEUS_CHECK(threshold > 0 && threshold < 255, "circle detection: threshold in (0, 255)");

@@ -13,6 +13,7 @@
 
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -29,6 +30,9 @@ struct EndoscopeCircle {
   double radius = 0.0;
   bool valid() const { return radius > 0.0; }
 };
+
+// Parses "CX,CY,R" (raw pixels) or "none" (an invalid circle); throws InputError naming `what`.
+EndoscopeCircle ParseEndoscopeCircle(const std::string& text, const std::string& what);
 
 struct CircleDetectionOptions {
   // Grey level (0..255) above which a pixel counts as lit, after a small blur.

@@ -356,6 +356,16 @@ TEST(Preprocessor, WrongFrameSizeIsAClearError) {
   }
 }
 
+TEST(ParseEndoscopeCircle, AcceptsCentreAndRadius) {
+  const EndoscopeCircle c = ParseEndoscopeCircle("320.5, 240,225", "--circle");
+  EXPECT_EQ(c.cx, 320.5);
+  EXPECT_EQ(c.cy, 240.0);
+  EXPECT_EQ(c.radius, 225.0);
+  EXPECT_FALSE(ParseEndoscopeCircle("none", "--circle").valid());
+  EXPECT_THROW(ParseEndoscopeCircle("320,240", "--circle"), InputError);
+  EXPECT_THROW(ParseEndoscopeCircle("320,240,-1", "--circle"), InputError);
+}
+
 TEST(DetectEndoscopeCircle, FindsTheApertureAndNothingWithoutOne) {
   Rng rng = testing::TestRng();
   const Vec2 c(322.3, 238.7);
