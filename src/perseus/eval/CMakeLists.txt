@@ -7,7 +7,7 @@ perseus_module(NAME eval
 perseus_test(NAME eval
   SRCS surface_metrics_test.cc trajectory_metrics_test.cc segmentation_precision_test.cc
        placement_test.cc timing_test.cc evaluate_test.cc
-  DEPS perseus::eval opencv_imgcodecs)
+  DEPS perseus::eval opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 perseus_benchmark(SRCS eval_benchmark.cc DEPS perseus::eval)
 # On the simulator's ground truth (needs the sim module, layer 4; tests may link it).
 if(TARGET perseus_sim)

@@ -37,8 +37,9 @@ RunInputs RunInputsFromFolder(const std::string& name, const std::string& dir) {
   r.trajectory_path = opt("trajectory.tum");
   r.registration_path = opt("registration.yaml");
   r.timing_path = opt("timing.csv");
-  if (fs::exists(fs::path(dir) / "keyframes" / "keyframes.json")) {
-    r.keyframes_dir = (fs::path(dir) / "keyframes").string();
+  r.keyframes_dir = FindKeyframesFolder(dir);
+  if (!r.keyframes_dir.empty() && fs::is_directory(fs::path(dir) / "masks")) {
+    r.masks_dir = (fs::path(dir) / "masks").string();
   }
   return r;
 }

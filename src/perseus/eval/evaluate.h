@@ -31,12 +31,13 @@ struct RunInputs {
   std::string trajectory_path;    // trajectory.tum
   std::string registration_path;  // registration.yaml (for kKnown, or ICP's initial alignment)
   std::string timing_path;        // timing.csv
-  std::string keyframes_dir;      // keyframes/ (keyframe_views_io.h)
-  std::string masks_dir;          // defaults to <keyframes>/../masks
+  std::string keyframes_dir;      // the folder of keyframes.json (keyframe_views_io.h)
+  std::string masks_dir;          // defaults to <keyframes_dir>/masks
 };
 
 // A run folder as the pipeline writes it: map.ply, target.ply, trajectory.tum,
-// registration.yaml, timing.csv, keyframes/, masks/ — the files that exist are used.
+// registration.yaml, timing.csv, keyframes.json (or keyframes/keyframes.json), masks/ — the
+// files that exist are used.
 RunInputs RunInputsFromFolder(const std::string& name, const std::string& dir);
 
 // The ground truth shared by all runs.

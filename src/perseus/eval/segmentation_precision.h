@@ -39,9 +39,9 @@ struct KeyframeView {
 struct SegmentationPrecisionOptions {
   // Labels that count as target; empty means any non-zero label.
   std::vector<uint8_t> target_labels;
-  // Occlusion tolerance with a depth map: absolute (map units, mm after registration) and
-  // relative to the depth.
-  double occlusion_abs = 1.0;
+  // Occlusion tolerance with a depth map: absolute (map units: mm for a metric map, SLAM units
+  // otherwise, hence 0 by default) and relative to the depth.
+  double occlusion_abs = 0.0;
   double occlusion_rel = 0.05;
   bool Check() const;
 };

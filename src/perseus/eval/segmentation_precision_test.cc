@@ -4,9 +4,13 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "perseus/eval/keyframe_views_io.h"
 #include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
 #include "perseus/util/testing.h"
 
 namespace perseus::eval {
@@ -154,8 +158,9 @@ TEST(SegmentationPrecision, BadInputsAreClearErrors) {
 TEST(KeyframeViewsIo, RoundTrip) {
   const std::vector<KeyframeView> views = GroundTruthViews(2);
   const std::string dir = testing::TempDir();
-  WriteKeyframeViews(dir + "/keyframes", dir + "/masks", views, {3, 17});
-  const std::vector<KeyframeView> back = ReadKeyframeViews(dir + "/keyframes", "");
+  WriteKeyframeViews(dir, dir + "/masks", views, {3, 17});
+  EXPECT_EQ(FindKeyframesFolder(dir), dir);
+  const std::vector<KeyframeView> back = ReadKeyframeViews(dir, "");
   ASSERT_EQ(back.size(), 2u);
   for (size_t k = 0; k < 2; ++k) {
     EXPECT_EQ(back[k].t_ns, views[k].t_ns);
@@ -170,11 +175,52 @@ TEST(KeyframeViewsIo, RoundTrip) {
   // A missing mask names the file.
   std::filesystem::remove(dir + "/masks/000017.png");
   try {
-    ReadKeyframeViews(dir + "/keyframes", dir + "/masks");
+    ReadKeyframeViews(dir, dir + "/masks");
     FAIL() << "expected an InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("000017.png"), std::string::npos) << e.what();
   }
+}
+
+TEST(KeyframeViewsIo, ReadsThePerseusRunFormat) {
+  // keyframes.json as `perseus run` writes it: one camera for all, TUM-order poses, inverse depth
+  // on the SLAM grid (here 1/8 of the image), masks by frame index.
+  const std::vector<KeyframeView> views = GroundTruthViews(2);
+  const std::string dir = testing::TempDir();
+  std::filesystem::create_directories(dir + "/keyframes");
+  std::filesystem::create_directories(dir + "/masks");
+  nlohmann::json root;
+  root["format"] = "perseus-keyframes-1";
+  const PinholeCamera cam = Camera();
+  root["camera"] = {{"width", cam.width()}, {"height", cam.height()}, {"fx", cam.fx()},
+                    {"fy", cam.fy()},       {"cx", cam.cx()},         {"cy", cam.cy()}};
+  for (int k = 0; k < 2; ++k) {
+    const SE3& T = views[k].world_from_cam;
+    const auto& q = T.rotation();
+    cv::Mat inv;
+    cv::resize(views[k].depth, inv, cv::Size(cam.width() / 8, cam.height() / 8), 0, 0,
+               cv::INTER_NEAREST);
+    inv = 1.0 / inv;
+    const std::string inv_name = fmt::format("keyframes/{:06d}_inv_depth.tiff", k);
+    ASSERT_TRUE(cv::imwrite(dir + "/" + inv_name, inv));
+    ASSERT_TRUE(cv::imwrite(dir + fmt::format("/masks/{:06d}.png", 10 + k), views[k].mask));
+    root["keyframes"].push_back({{"index", k},
+                                 {"frame_index", 10 + k},
+                                 {"t_ns", views[k].t_ns},
+                                 {"world_from_cam",
+                                  {T.translation().x(), T.translation().y(), T.translation().z(),
+                                   q.x(), q.y(), q.z(), q.w()}},
+                                 {"inv_depth", inv_name}});
+  }
+  WriteTextFileAtomically(dir + "/keyframes.json", root.dump(2));
+  const std::vector<KeyframeView> back = ReadKeyframeViews(FindKeyframesFolder(dir), "");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_LT((back[1].world_from_cam.Matrix() - views[1].world_from_cam.Matrix()).norm(), 1e-9);
+  EXPECT_EQ(back[1].depth.size(), views[1].mask.size());
+  const PointCloud target = TargetFromMasks(views);
+  const SegmentationPrecision p = ComputeSegmentationPrecision(target, back);
+  EXPECT_GE(p.precision, 0.999);
+  EXPECT_EQ(p.occluded, 0);  // the coarse grid depth is within the 5% tolerance on a plane
 }
 
 }  // namespace
