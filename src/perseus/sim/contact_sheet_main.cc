@@ -51,7 +51,7 @@ cv::Mat ColourLabels(const cv::Mat& labels, const cv::Mat& depth) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s OUT.png [WIDTH HEIGHT] [difficulty]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s OUT.png [WIDTH HEIGHT] [difficulty] [FRAMES_DIR]\n", argv[0]);
     return 2;
   }
   const int w = argc > 3 ? std::stoi(argv[2]) : 400, h = argc > 3 ? std::stoi(argv[3]) : 300;
@@ -63,9 +63,9 @@ int main(int argc, char** argv) {
     double s_frac, yaw, pitch;
   };
   const std::vector<Shot> shots = {
-      {sim::PhantomKind::kCao, false, 0.55, 0, 0},  {sim::PhantomKind::kCao, false, 0.8, 10, -5},
-      {sim::PhantomKind::kBph, false, 0.35, 0, 0},  {sim::PhantomKind::kBph, false, 0.75, 0, 10},
-      {sim::PhantomKind::kBph, true, 0.75, -10, 0}, {sim::PhantomKind::kBph, true, 0.95, 20, 10}};
+      {sim::PhantomKind::kCao, false, 0.55, 0, 0}, {sim::PhantomKind::kCao, false, 0.8, 10, -5},
+      {sim::PhantomKind::kBph, false, 0.3, 0, 0},  {sim::PhantomKind::kBph, false, 0.62, 0, 5},
+      {sim::PhantomKind::kBph, true, 0.62, -5, 0}, {sim::PhantomKind::kBph, true, 0.95, 35, 10}};
   std::vector<cv::Mat> rows;
   for (const Shot& shot : shots) {
     sim::PhantomOptions po;
@@ -77,6 +77,9 @@ int main(int argc, char** argv) {
     const sim::Renderer renderer(ph, cam, ro);
     const double s = ph.explore_start_mm + shot.s_frac * (ph.explore_end_mm - ph.explore_start_mm);
     const sim::RenderedFrame f = renderer.Render(PoseOnPath(ph, s, shot.yaw, shot.pitch), 1, 0.0);
+    if (argc > 5) {
+      cv::imwrite(std::string(argv[5]) + "/frame" + std::to_string(rows.size()) + ".png", f.image);
+    }
     cv::Mat row;
     cv::hconcat(
         std::vector<cv::Mat>{f.image, ColourDepth(f.depth, 40.0), ColourLabels(f.labels, f.depth)},

@@ -337,7 +337,13 @@ Phantom BuildCao(const PhantomOptions& options) {
     return Vec3(bend_x * (std::sin(M_PI * z / L + bend_px) - std::sin(bend_px)),
                 bend_y * (std::sin(1.3 * M_PI * z / L + bend_py) - std::sin(bend_py)), z);
   };
+  // The tube, closed at the far end by a dome (where the carina would be): rays never escape,
+  // and the far lumen fades to black by the light's fall-off, not by a hole in the mesh.
   spec.profile = {Vec2(0, R0), Vec2(L, R0)};
+  for (int k = 1; k <= 60; ++k) {
+    const double a = 0.5 * M_PI * k / 60;
+    spec.profile.emplace_back(L + 0.9 * R0 * std::sin(a), R0 * std::cos(a));
+  }
   spec.row_spacing = [=](double z) {
     // Denser rows over the tumour, whose steep sides stretch the triangles.
     const double near = std::abs(z - tumour_z) < 1.8 * tumour_sz ? 0.55 : 1.0;
@@ -350,7 +356,7 @@ Phantom BuildCao(const PhantomOptions& options) {
     const double r_flat = post > 1e-3 ? flat * R0 / post : 1e9;
     return SoftMin(r_ell, r_flat, 0.8);
   };
-  spec.radius = [=](const ProfileRow&, double phi) { return base_radius(phi); };
+  spec.radius = [=](const ProfileRow& row, double phi) { return base_radius(phi) * row.r / R0; };
   // Tumour height along d = -u(tumour_phi) before scaling (H = 1).
   auto tumour_shape = [=](double z, double phi, const Vec3& p0) {
     const double dz = z - tumour_z, dphi = AngleDiff(phi, tumour_phi);
@@ -399,7 +405,8 @@ Phantom BuildCao(const PhantomOptions& options) {
     const double k = std::round(zr / ring_spacing);
     const double dz = zr - k * ring_spacing;
     const double amp = ring_amp * (1.0 + 0.25 * noise.Value(Vec3(k * 1.7, phi, 3.0)));
-    sp.ring = (1 - sp.membranous) * std::exp(-dz * dz / (2 * ring_sigma * ring_sigma));
+    sp.ring = (1 - sp.membranous) * std::exp(-dz * dz / (2 * ring_sigma * ring_sigma)) *
+              (1 - SmoothStep(L - 6.0, L - 1.0, row.z));
     double inward = amp * sp.ring;
     // Longitudinal folds of the membranous wall and fine mucosal relief.
     inward += sp.membranous * 0.18 *
@@ -523,7 +530,7 @@ Phantom BuildBph(const PhantomOptions& options) {
     sp.bladder = SmoothStep(Lu + 1.0, Lu + 5.0, row.z);
     double inward = 0.06 * noise.Fbm(p0 / 1.2, 2);
     // Bladder trabeculation: a network of shallow ridges.
-    inward += sp.bladder * 0.2 * noise.Ridge(p0 / 8.0 + Vec3(3, 3, 3), 0.3);
+    inward += sp.bladder * 0.07 * noise.Ridge(p0 / 12.0 + Vec3(3, 3, 3), 0.3);
     // Median lobe: a lumpy mound on the posterior bladder neck.
     const double dt = row.t - (t_neck + median_t_off);
     const double rw = std::max(row.r, 3.0);
@@ -550,7 +557,7 @@ Phantom BuildBph(const PhantomOptions& options) {
   spec.shade = [=](const Vec3& p, const SurfacePoint& sp, Eigen::Vector3f* albedo,
                    Eigen::Vector3f* base, float* wet) {
     const Eigen::Vector3f urethra(0.80f, 0.30f, 0.22f), lobe(0.82f, 0.40f, 0.32f),
-        median(0.82f, 0.37f, 0.30f), bladder(0.84f, 0.44f, 0.30f);
+        median(0.82f, 0.37f, 0.30f), bladder(0.85f, 0.40f, 0.29f);
     Eigen::Vector3f b = Mix(urethra, bladder, sp.bladder);
     if (sp.label == 1 || sp.label == 2) b = lobe;
     if (sp.label == 3) b = median;

@@ -44,10 +44,13 @@ bool RenderOptions::Check() const {
   PERSEUS_CHECK(specular >= 0 && shininess > 0, "render: specular >= 0 and shininess > 0");
   PERSEUS_CHECK(exposure_percentile > 0 && exposure_percentile < 1,
                 "render: exposure_percentile must be in (0, 1), found {}", exposure_percentile);
-  PERSEUS_CHECK(exposure_target > 0, "render: exposure_target must be > 0");
+  PERSEUS_CHECK(exposure_target > 0 && exposure_mean > 0,
+                "render: exposure_target and exposure_mean must be > 0");
   PERSEUS_CHECK(vignetting >= 0 && vignetting < 1, "render: vignetting must be in [0, 1)");
   PERSEUS_CHECK(aperture_radius_px >= 0, "render: aperture_radius_px must be >= 0");
   PERSEUS_CHECK(defocus_sigma_px >= 0, "render: defocus_sigma_px must be >= 0");
+  PERSEUS_CHECK(black_level >= 0 && black_level < 0.5 && gamma >= 1 && gamma <= 3,
+                "render: black_level in [0, 0.5) and gamma in [1, 3]");
   PERSEUS_CHECK(shot_noise >= 0 && read_noise >= 0, "render: noise levels must be >= 0");
   PERSEUS_CHECK(jpeg_quality >= 0 && jpeg_quality <= 100,
                 "render: jpeg_quality must be in [0, 100], found {}", jpeg_quality);
@@ -64,7 +67,7 @@ RenderOptions RenderOptionsForDifficulty(Difficulty difficulty) {
       o.texture_contrast = 1.6;
       o.specular = 0.35;
       o.shininess = 60;
-      o.defocus_sigma_px = 0.5;
+      o.defocus_sigma_px = 0.6;
       o.shot_noise = 0.0005;
       o.read_noise = 0.002;
       o.jpeg_quality = 0;
@@ -77,10 +80,10 @@ RenderOptions RenderOptionsForDifficulty(Difficulty difficulty) {
       o.texture_contrast = 0.45;
       o.specular = 1.3;
       o.shininess = 25;
-      o.defocus_sigma_px = 2.4;
-      o.shot_noise = 0.008;
-      o.read_noise = 0.02;
-      o.jpeg_quality = 45;
+      o.defocus_sigma_px = 4.5;
+      o.shot_noise = 0.004;
+      o.read_noise = 0.008;
+      o.jpeg_quality = 40;
       o.vignetting = 0.55;
       o.motion_blur_samples = 3;
       break;
@@ -361,6 +364,10 @@ RenderedFrame Renderer::Render(const SE3& ct_from_cam, uint64_t noise_seed, doub
                               static_cast<size_t>(options_.exposure_percentile * samples.size()));
     std::nth_element(samples.begin(), samples.begin() + k, samples.end());
     gain = options_.exposure_target / std::max(1e-6f, samples[k]);
+    double mean = 0;
+    for (float v : samples) mean += v;
+    mean /= samples.size();
+    gain = std::min(gain, options_.exposure_mean / std::max(1e-6, mean));
   }
   radiance *= gain;
 
@@ -375,14 +382,13 @@ RenderedFrame Renderer::Render(const SE3& ct_from_cam, uint64_t noise_seed, doub
   const float shot = static_cast<float>(options_.shot_noise);
   const float read2 = static_cast<float>(options_.read_noise * options_.read_noise);
   f.image.create(height_, width_, CV_8UC3);
-  // A 4096-entry gamma table over [0, 1].
-  static const std::vector<uint8_t> kGamma = [] {
-    std::vector<uint8_t> t(4097);
-    for (int i = 0; i <= 4096; ++i) {
-      t[i] = static_cast<uint8_t>(std::lround(255.0 * std::pow(i / 4096.0, 1.0 / 2.2)));
-    }
-    return t;
-  }();
+  // A 4096-entry table of the display transfer over [0, 1].
+  std::vector<uint8_t> kGamma(4097);
+  for (int i = 0; i <= 4096; ++i) {
+    const double v =
+        std::max(0.0, (i / 4096.0 - options_.black_level) / (1 - options_.black_level));
+    kGamma[i] = static_cast<uint8_t>(std::lround(255.0 * std::pow(v, 1.0 / options_.gamma)));
+  }
   tbb::parallel_for(tbb::blocked_range<int>(0, height_, 8), [&](const tbb::blocked_range<int>& rr) {
     for (int y = rr.begin(); y < rr.end(); ++y) {
       const cv::Vec3f* r = radiance.ptr<cv::Vec3f>(y);

@@ -44,12 +44,12 @@ struct WaterOptions {
   double refractive_index = 1.333;
   // Attenuation per mm of path (light travels to the surface and back), linear R, G, B: water
   // with some blood and debris absorbs red the most.
-  Eigen::Vector3d attenuation_per_mm{0.010, 0.006, 0.005};
+  Eigen::Vector3d attenuation_per_mm{0.004, 0.003, 0.0035};
   // Backscatter haze: strength relative to a wall at 10 mm, its colour, and the distance scale
   // over which it builds up (mm).
-  double haze = 0.10;
-  Eigen::Vector3d haze_colour{0.55, 0.55, 0.45};
-  double haze_distance_mm = 25.0;
+  double haze = 0.025;
+  Eigen::Vector3d haze_colour{0.60, 0.52, 0.42};
+  double haze_distance_mm = 40.0;
   // Floating particles around the path (count, radius in mm, drift speed in mm/s).
   int particles = 500;
   double particle_radius_mm = 0.06;
@@ -65,25 +65,31 @@ struct RenderOptions {
   double shininess = 40.0;
   double sheen = 0.15;
   // Light colour (linear R, G, B): a warm source.
-  Eigen::Vector3d light_colour{1.0, 0.93, 0.84};
+  Eigen::Vector3d light_colour{1.0, 0.86, 0.74};
   // Ambient light from inter-reflections, relative to a wall at 10 mm.
   double ambient = 0.01;
   // Automatic exposure: the `exposure_percentile` of the diffuse brightness inside the aperture
-  // is mapped to `exposure_target` of full scale (highlights above saturate).
+  // is mapped to `exposure_target` of full scale (highlights above saturate), unless that makes
+  // the mean brighter than `exposure_mean` (a wall filling the view).
   double exposure_percentile = 0.95;
   double exposure_target = 0.75;
+  double exposure_mean = 0.33;
   // Brightness lost at the rim of the aperture (cos⁴-like vignetting), 0..1.
   double vignetting = 0.45;
   // Radius of the black circular aperture around the principal point (px); 0: half of the
   // smaller image side minus one pixel.
   double aperture_radius_px = 0.0;
   // Gaussian defocus blur (px at 640 px width; scaled with the image width).
-  double defocus_sigma_px = 1.6;
+  double defocus_sigma_px = 3.2;
+  // Display transfer: black level subtracted from the linear signal, then out = v^(1/gamma).
+  // A video processor's contrast curve keeps the far lumen dark, as in real endoscopy.
+  double black_level = 0.015;
+  double gamma = 1.8;
   // Sensor noise on the linear signal: variance = shot * signal + read².
-  double shot_noise = 0.004;
-  double read_noise = 0.01;
+  double shot_noise = 0.0015;
+  double read_noise = 0.004;
   // JPEG quality of the compression round trip (0 = none).
-  int jpeg_quality = 70;
+  int jpeg_quality = 60;
   // Motion blur: colour averaged over this many poses across the shutter (1 = off).
   int motion_blur_samples = 1;
   bool submerged = false;

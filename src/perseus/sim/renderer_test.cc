@@ -132,10 +132,11 @@ TEST(Renderer, DifficultyScalesDetailAndHighlights) {
     matte.shot_noise = matte.read_noise = 0;
     matte.jpeg_quality = 0;
     sharp[k] = Sharpness(Renderer(ph, cam, matte).Render(pose, 1).image);
-    const RenderedFrame f = Renderer(ph, cam, o[k]).Render(PoseAt(ph, 30), 1);
+    const RenderedFrame f = Renderer(ph, cam, o[k]).Render(pose, 1);
     cv::Mat grey;
     cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
     saturated[k] = cv::countNonZero(grey >= 250);
+    std::printf("difficulty %d: sharpness %.2f, saturated %.0f px\n", k, sharp[k], saturated[k]);
   }
   EXPECT_GT(sharp[0], 1.5 * sharp[1]);
   EXPECT_GT(sharp[1], sharp[2]);

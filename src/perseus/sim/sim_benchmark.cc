@@ -33,9 +33,18 @@ void BM_SimRenderBph640x480(benchmark::State& s) { RenderFrames(s, PhantomKind::
 void BM_SimRenderBphSubmerged640x480(benchmark::State& s) {
   RenderFrames(s, PhantomKind::kBph, true);
 }
-BENCHMARK(BM_SimRenderCao640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SimRenderBph640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SimRenderBphSubmerged640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SimRenderCao640x480)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+BENCHMARK(BM_SimRenderBph640x480)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+BENCHMARK(BM_SimRenderBphSubmerged640x480)
+    ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace perseus::sim
