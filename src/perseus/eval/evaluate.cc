@@ -37,6 +37,7 @@ RunInputs RunInputsFromFolder(const std::string& name, const std::string& dir) {
   r.trajectory_path = opt("trajectory.tum");
   r.registration_path = opt("registration.yaml");
   r.timing_path = opt("timing.csv");
+  if (r.timing_path.empty()) r.timing_path = opt("frames.csv");
   r.keyframes_dir = FindKeyframesFolder(dir);
   if (!r.keyframes_dir.empty() && fs::is_directory(fs::path(dir) / "masks")) {
     r.masks_dir = (fs::path(dir) / "masks").string();
@@ -220,7 +221,9 @@ std::string FormatTable(const std::vector<RunEvaluation>& runs) {
                     return r.timing ? Fixed(r.timing->ms_per_frame_before_global_ba, 1) : "–";
                   }});
   rows.push_back({"Time per frame after global BA (ms)", [](const RunEvaluation& r) {
-                    return r.timing ? Fixed(r.timing->ms_per_frame_after_global_ba, 1) : "–";
+                    return r.timing && r.timing->has_global_ba
+                               ? Fixed(r.timing->ms_per_frame_after_global_ba, 1)
+                               : "–";
                   }});
 
   // Column widths so the Markdown is aligned as plain text too.
@@ -337,12 +340,14 @@ std::string FormatJson(const std::vector<RunEvaluation>& runs, const EvaluateOpt
     }
     if (r.timing) {
       const auto& t = *r.timing;
-      j["timing"] = {{"num_frames", t.num_frames},
-                     {"online_ms", t.online_ms},
-                     {"global_ba_ms", t.global_ba_ms},
-                     {"ms_per_frame_before_global_ba", t.ms_per_frame_before_global_ba},
-                     {"ms_per_frame_after_global_ba", t.ms_per_frame_after_global_ba},
-                     {"ms_by_phase", t.ms_by_phase}};
+      j["timing"] = {
+          {"num_frames", t.num_frames},
+          {"online_ms", t.online_ms},
+          {"global_ba_ms", t.global_ba_ms},
+          {"ms_per_frame_before_global_ba", t.ms_per_frame_before_global_ba},
+          {"ms_per_frame_after_global_ba",
+           t.has_global_ba ? nlohmann::json(t.ms_per_frame_after_global_ba) : nlohmann::json()},
+          {"ms_by_phase", t.ms_by_phase}};
     }
     if (!r.heatmap_ply.empty()) j["heatmap"] = {{"ply", r.heatmap_ply}, {"png", r.heatmap_png}};
     j["warnings"] = r.warnings;

@@ -24,6 +24,7 @@ TimingSummary ReadTimingCsv(const std::string& path) {
   std::string line;
   int line_no = 0;
   bool header = false;
+  bool run_frames = false;  // frames.csv of perseus run
   TimingSummary t;
   std::set<int64_t> frames;
   while (std::getline(in, line)) {
@@ -35,10 +36,35 @@ TimingSummary ReadTimingCsv(const std::string& path) {
     std::string c;
     while (std::getline(ss, c, ',')) cols.push_back(Trim(c));
     if (!header) {
-      PERSEUS_CHECK(cols == std::vector<std::string>({"frame", "t_ns", "phase", "ms"}),
-                    "{}: line {}: expected the header 'frame,t_ns,phase,ms', found '{}'", path,
-                    line_no, line);
+      run_frames =
+          cols.size() >= 4 && cols[0] == "t_ns" && cols[1] == "status" && cols[3] == "time_ms";
+      PERSEUS_CHECK(
+          run_frames || cols == std::vector<std::string>({"frame", "t_ns", "phase", "ms"}),
+          "{}: line {}: expected the header 'frame,t_ns,phase,ms' (or frames.csv's "
+          "'t_ns,status,keyframe,time_ms,...'), found '{}'",
+          path, line_no, line);
       header = true;
+      continue;
+    }
+    if (run_frames) {
+      // frames.csv: one row per frame, time in the 4th column.
+      PERSEUS_CHECK(cols.size() >= 4, "{}: line {}: expected at least 4 columns, found {}", path,
+                    line_no, cols.size());
+      double ms = 0;
+      try {
+        size_t used = 0;
+        ms = std::stod(cols[3], &used);
+        PERSEUS_CHECK(used == cols[3].size(), "{}: line {}: bad time_ms '{}'", path, line_no,
+                      cols[3]);
+      } catch (const std::logic_error&) {
+        PERSEUS_THROW_INPUT("{}: line {}: expected a number in column time_ms, found '{}'", path,
+                            line_no, cols[3]);
+      }
+      PERSEUS_CHECK(std::isfinite(ms) && ms >= 0, "{}: line {}: expected time_ms >= 0, found {}",
+                    path, line_no, cols[3]);
+      t.online_ms += ms;
+      t.ms_by_phase["frame"] += ms;
+      frames.insert(static_cast<int64_t>(frames.size()));
       continue;
     }
     PERSEUS_CHECK(cols.size() == 4, "{}: line {}: expected 4 columns, found {}", path, line_no,
@@ -67,10 +93,10 @@ TimingSummary ReadTimingCsv(const std::string& path) {
     }
   }
   PERSEUS_CHECK(header, "{}: empty (expected the header 'frame,t_ns,phase,ms')", path);
-  PERSEUS_CHECK(!frames.empty(), "{}: no per-frame rows (frame >= 0, phase other than global_ba)",
-                path);
+  PERSEUS_CHECK(!frames.empty(), "{}: no per-frame rows", path);
   t.num_frames = static_cast<int>(frames.size());
   t.ms_per_frame_before_global_ba = t.online_ms / t.num_frames;
+  t.has_global_ba = !run_frames;
   t.ms_per_frame_after_global_ba = (t.online_ms + t.global_ba_ms) / t.num_frames;
   return t;
 }

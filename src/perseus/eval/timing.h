@@ -8,6 +8,10 @@
 //   ms     wall-clock milliseconds (≥ 0)
 // Time per frame before the global BA = sum of all non-global_ba rows / number of distinct
 // frames; after the global BA = (that sum + the global_ba rows) / number of distinct frames.
+//
+// Also read: `frames.csv` as `perseus run` writes it (header starting
+// `t_ns,status,keyframe,time_ms`): one row per frame with its online time; it has no global BA
+// time, so only the time per frame before the global BA is known (has_global_ba = false).
 #pragma once
 
 #include <map>
@@ -20,11 +24,13 @@ struct TimingSummary {
   double online_ms = 0;     // sum of the per-frame phases
   double global_ba_ms = 0;  // sum of the global_ba rows
   double ms_per_frame_before_global_ba = 0;
-  double ms_per_frame_after_global_ba = 0;
+  double ms_per_frame_after_global_ba = 0;  // meaningful only with has_global_ba
+  bool has_global_ba = false;
   std::map<std::string, double> ms_by_phase;  // totals
 };
 
-// Throws InputError naming the file and line for a missing header, a bad row or no frames.
+// Either format, told apart by the header. Throws InputError naming the file and line for an
+// unknown header, a bad row or no frames.
 TimingSummary ReadTimingCsv(const std::string& path);
 
 }  // namespace perseus::eval

@@ -24,6 +24,19 @@ TEST(Timing, BeforeAndAfterGlobalBa) {
   EXPECT_DOUBLE_EQ(t.ms_per_frame_before_global_ba, 91.0 / 3);
   EXPECT_DOUBLE_EQ(t.ms_per_frame_after_global_ba, 391.0 / 3);
   EXPECT_DOUBLE_EQ(t.ms_by_phase.at("frontend"), 58);
+  EXPECT_TRUE(t.has_global_ba);
+}
+
+TEST(Timing, ReadsFramesCsvOfPerseusRun) {
+  const std::string path = testing::TempDir() + "/frames.csv";
+  WriteTextFileAtomically(path,
+                          "t_ns,status,keyframe,time_ms,flow_px,confident_fraction,reason\n"
+                          "0,ok,1,30.000,0.000,1.000,\n40000000,ok,0,10.000,2.1,0.9,\n"
+                          "80000000,lost,0,20.000,0,0,low confidence\n");
+  const TimingSummary t = ReadTimingCsv(path);
+  EXPECT_EQ(t.num_frames, 3);
+  EXPECT_DOUBLE_EQ(t.ms_per_frame_before_global_ba, 20.0);
+  EXPECT_FALSE(t.has_global_ba);
 }
 
 TEST(Timing, BadFilesAreClearErrors) {
