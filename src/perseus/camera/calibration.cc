@@ -370,10 +370,22 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
   // Corners that never reach the outer field of view leave the highest-order distortion terms
   // unconstrained: they then fit the centre and extrapolate wildly towards the rim, so they
   // are fixed at zero.
+  // Reach: the distance of a corner from the centre over the distance from the centre to the
+  // edge of the field of view (circle and image border) in the corner's direction.
+  auto edge_distance = [&](const Vec2& dir) {
+    double t = result.circle.valid() ? radius : 1e30;
+    const double w = image_size_.width - 1, h = image_size_.height - 1;
+    if (dir.x() > 1e-12) t = std::min(t, (w - centre.x()) / dir.x());
+    if (dir.x() < -1e-12) t = std::min(t, -centre.x() / dir.x());
+    if (dir.y() > 1e-12) t = std::min(t, (h - centre.y()) / dir.y());
+    if (dir.y() < -1e-12) t = std::min(t, -centre.y() / dir.y());
+    return std::max(t, 1.0);
+  };
   double reach = 0;
   for (int i : active()) {
     for (const cv::Point2f& p : views[i].corners) {
-      reach = std::max(reach, (Vec2(p.x, p.y) - centre).norm() / radius);
+      const Vec2 d = Vec2(p.x, p.y) - centre;
+      if (d.norm() > 1e-9) reach = std::max(reach, d.norm() / edge_distance(d.normalized()));
     }
   }
   const bool fix_high_order = reach < options_.full_model_min_reach;

@@ -85,9 +85,11 @@ struct CalibrationOptions {
   double min_coverage = 0.5;
   double min_edge_coverage = 0.5;
   // The highest-order distortion terms (fisheye k3, k4; pinhole k3) are estimated only when
-  // some corner lies beyond this share of the field-of-view radius; otherwise nothing
-  // constrains them and they are fixed at 0 (reported as a warning).
-  double full_model_min_reach = 0.7;
+  // some corner gets this far from the centre towards the edge of the field of view (the
+  // aperture circle or the image border, in the corner's direction); otherwise nothing
+  // constrains them near the rim, where they extrapolate wildly (0.7 px on the simulator's
+  // 320x320 boards, which reach 80%), so they are fixed at 0, with a warning.
+  double full_model_min_reach = 0.9;
   // Field of view used for the coverage (raw pixels); invalid: detected from the images, and if
   // there is no border, the whole image.
   EndoscopeCircle circle;
