@@ -217,6 +217,37 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
   return f;
 }
 
+PhotometricImage MakePhotometricImage(const CorrespondenceFrame& frame, const GridCamera& grid,
+                                      const CorrespondenceOptions& options, double min_gradient2,
+                                      int step) {
+  const int s = options.work_stride;
+  const WorkCamera wc = MakeWorkCamera(grid, s);
+  PERSEUS_CHECK(frame.local.cols == wc.width && frame.local.rows == wc.height,
+                "photometric image: frame is not at the working resolution");
+  PhotometricImage img;
+  img.camera = {wc.width, wc.height, wc.fx, wc.fy, wc.cx, wc.cy};
+  img.stride = s;
+  cv::Mat gx, gy;
+  cv::Sobel(frame.local, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(frame.local, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  const int n = wc.width * wc.height;
+  img.value.assign(frame.local.ptr<float>(), frame.local.ptr<float>() + n);
+  img.grad_x.assign(gx.ptr<float>(), gx.ptr<float>() + n);
+  img.grad_y.assign(gy.ptr<float>(), gy.ptr<float>() + n);
+  const int margin = 2;
+  for (int y = margin; y < wc.height - margin; y += step)
+    for (int x = margin; x < wc.width - margin; x += step) {
+      const int k = y * wc.width + x;
+      if (!frame.valid.empty() && frame.valid.at<uchar>(y, x) == 0) continue;
+      if (frame.gray.at<uchar>(y, x) >= options.specular_threshold) continue;
+      const double g2 = img.grad_x[k] * img.grad_x[k] + img.grad_y[k] * img.grad_y[k];
+      if (g2 < min_gradient2) continue;
+      img.pixels.push_back({static_cast<float>(x), static_cast<float>(y), img.value[k],
+                            (y / s) * grid.width + (x / s)});
+    }
+  return img;
+}
+
 std::unique_ptr<CorrespondenceEstimator> CreateFlowCorrespondence(
     const GridCamera& grid, const CorrespondenceOptions& options) {
   return std::make_unique<FlowCorrespondence>(grid, options);

@@ -70,6 +70,14 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
                                             const GridCamera& grid,
                                             const CorrespondenceOptions& options);
 
+// The photometric image of a keyframe for the dense direct term of BA: the local-mean-removed
+// intensity at the working resolution, its gradients, and as residual pixels every `step`-th
+// valid pixel whose squared gradient is at least min_gradient2 (gray levels² / px²), excluding
+// specular highlights.
+PhotometricImage MakePhotometricImage(const CorrespondenceFrame& frame, const GridCamera& grid,
+                                      const CorrespondenceOptions& options,
+                                      double min_gradient2 = 4.0, int step = 1);
+
 // The measurement of one edge (what BA consumes).
 struct EdgeMeasurement {
   std::vector<Eigen::Vector2f> target;  // grid pixels in j, per grid pixel of i

@@ -125,6 +125,40 @@ TEST(FlowCorrespondence, WarpFlowComposeCorrectsAWrongPrediction) {
   EXPECT_GT(e.fraction_weighted, 0.5);
 }
 
+TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
+  // Motion-only BA with the dense photometric term alone (no flow) pulls a perturbed pose back.
+  Rng rng = testing::TestRng();
+  const SE3 T1(so3::Exp(Vec3(0.01, -0.01, 0.0)), Vec3(0.1, 0.03, 0.2));
+  const Pair p = MakePair(rng, T1);
+  CorrespondenceOptions o;
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  const PhotometricImage ph0 = MakePhotometricImage(f0, p.grid, o);
+  const PhotometricImage ph1 = MakePhotometricImage(f1, p.grid, o);
+  ASSERT_GT(ph0.pixels.size(), 1000u);
+  SE3 pose0 = p.T0;
+  SE3 pose1 = SE3::Exp((Vec6() << 0.01, -0.01, 0.02, 0.004, 0.003, -0.003).finished()) * T1;
+  const double e0 = (pose1.Inverse() * T1).Log().norm();
+  std::vector<float> rho0 = p.rho0, dummy(p.grid.size(), 1.0f);
+  std::vector<BAKeyframe> kfs = {{&pose0, rho0.data(), nullptr, true, true},
+                                 {&pose1, dummy.data(), nullptr, false, true}};
+  BAEdge e;
+  e.i = 0;
+  e.j = 1;
+  e.photo_i = &ph0;
+  e.photo_j = &ph1;
+  DenseBAOptions ba;
+  ba.iterations = 15;
+  ba.photometric_weight = 1.0;
+  ba.pose_diagonal = 1e-6;
+  ba.adaptive_damping = true;
+  const DenseBASummary s = RunDenseBA(p.grid, kfs, {e}, ba);
+  const double e1 = (pose1.Inverse() * T1).Log().norm();
+  std::printf("photometric pose error %.5f -> %.5f (cost %.3g -> %.3g)\n", e0, e1, s.initial_cost,
+              s.final_cost);
+  EXPECT_LT(e1, 0.2 * e0);
+}
+
 TEST(FlowCorrespondence, MasksInvalidPixelsAndHighlights) {
   Rng rng = testing::TestRng();
   Pair p = MakePair(rng, SE3(Mat3::Identity(), Vec3(0.05, 0.0, 0.1)));

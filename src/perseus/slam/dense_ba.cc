@@ -81,6 +81,73 @@ inline bool ProjectPixel(const GridCamera& cam, const EdgeGeometry& eg, double u
   return true;
 }
 
+// Bilinear sample of a row-major float image; false outside [0, w−1] × [0, h−1].
+inline bool Sample(const std::vector<float>& img, int w, int h, double x, double y, double* out) {
+  if (!(x >= 0 && y >= 0 && x <= w - 1.001 && y <= h - 1.001)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = img.data() + y0 * w + x0;
+  const float* r1 = r0 + w;
+  *out = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+  return true;
+}
+
+// The photometric residuals of one edge, accumulated into the same blocks as the flow residuals
+// (each pixel uses its grid cell's inverse depth, so the depth block stays diagonal).
+void AddPhotometric(const GridCamera& grid, const EdgeGeometry& eg, const PhotometricImage& pi_img,
+                    const PhotometricImage& pj_img, const float* rho, const DenseBAOptions& opt,
+                    EdgeLinearization* lin, Mat6* A, Vec6* g, double* cost, int* valid) {
+  (void)grid;
+  const GridCamera& wc = pj_img.camera;
+  const int W = wc.width, H = wc.height;
+  const double w0 = opt.confidence_scale * opt.photometric_weight;
+  Eigen::Vector2d pi, Jd;
+  Mat26 Jp;
+  for (const PhotometricImage::Pixel& px : pi_img.pixels) {
+    const double r_cell = rho[px.cell];
+    if (!std::isfinite(r_cell)) continue;
+    if (!ProjectPixel(pi_img.camera, eg, px.x, px.y, r_cell, opt.min_point_depth_ratio, &pi, &Jp,
+                      &Jd))
+      continue;
+    double vj, gx, gy;
+    if (!Sample(pj_img.value, W, H, pi.x(), pi.y(), &vj)) continue;
+    Sample(pj_img.grad_x, W, H, pi.x(), pi.y(), &gx);
+    Sample(pj_img.grad_y, W, H, pi.x(), pi.y(), &gy);
+    const double r = px.value - vj;
+    const double w = w0 * HuberWeight(r, opt.photometric_huber);
+    *cost += w0 * HuberCost(r, opt.photometric_huber);
+    ++*valid;
+    const Vec6 j = gx * Jp.row(0).transpose() + gy * Jp.row(1).transpose();
+    const double jd = gx * Jd.x() + gy * Jd.y();
+    A->noalias() += w * j * j.transpose();
+    g->noalias() += (w * r) * j;
+    lin->E.col(px.cell).noalias() += (w * jd) * j;
+    lin->c[px.cell] += w * jd * jd;
+    lin->b[px.cell] += w * jd * r;
+  }
+}
+
+double PhotometricCost(const EdgeGeometry& eg, const PhotometricImage& pi_img,
+                       const PhotometricImage& pj_img, const float* rho, const DenseBAOptions& opt,
+                       int* valid) {
+  const GridCamera& wc = pj_img.camera;
+  const double w0 = opt.confidence_scale * opt.photometric_weight;
+  double cost = 0;
+  Eigen::Vector2d pi;
+  for (const PhotometricImage::Pixel& px : pi_img.pixels) {
+    const double r_cell = rho[px.cell];
+    double vj;
+    if (!std::isfinite(r_cell) ||
+        !ProjectPixel(pi_img.camera, eg, px.x, px.y, r_cell, opt.min_point_depth_ratio, &pi,
+                      nullptr, nullptr) ||
+        !Sample(pj_img.value, wc.width, wc.height, pi.x(), pi.y(), &vj))
+      continue;
+    cost += w0 * HuberCost(px.value - vj, opt.photometric_huber);
+    ++*valid;
+  }
+  return cost;
+}
+
 void LinearizeEdge(const GridCamera& cam, const std::vector<BAKeyframe>& kfs, const BAEdge& edge,
                    const DenseBAOptions& opt, EdgeLinearization* lin) {
   const int n = cam.size();
@@ -96,7 +163,8 @@ void LinearizeEdge(const GridCamera& cam, const std::vector<BAKeyframe>& kfs, co
   int valid = 0;
   Eigen::Vector2d pi, Jd;
   Mat26 Jp;
-  for (int v = 0, p = 0; v < cam.height; ++v) {
+  const int rows = edge.target != nullptr ? cam.height : 0;
+  for (int v = 0, p = 0; v < rows; ++v) {
     for (int u = 0; u < cam.width; ++u, ++p) {
       const Eigen::Vector2f& tw = edge.weight[p];
       const Eigen::Vector2f& tg = edge.target[p];
@@ -120,6 +188,8 @@ void LinearizeEdge(const GridCamera& cam, const std::vector<BAKeyframe>& kfs, co
       lin->b[p] = wx * Jd.x() * rx + wy * Jd.y() * ry;
     }
   }
+  if (edge.photo_i != nullptr && edge.photo_j != nullptr)
+    AddPhotometric(cam, eg, *edge.photo_i, *edge.photo_j, rho, opt, lin, &A, &g, &cost, &valid);
   // Back from the standard form to left perturbations of world_from_cam_i: J = J' D,
   // D = blockdiag(R_jᵀ, R_jᵀ).
   Mat6 D = Mat6::Zero();
@@ -154,7 +224,9 @@ void CheckInputs(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
   for (const BAEdge& e : edges) {
     PERSEUS_CHECK(e.i >= 0 && e.i < n && e.j >= 0 && e.j < n && e.i != e.j,
                   "dense BA: edge {}->{} out of range (n = {})", e.i, e.j, n);
-    PERSEUS_CHECK(e.target != nullptr && e.weight != nullptr, "dense BA: edge without data");
+    PERSEUS_CHECK((e.target != nullptr && e.weight != nullptr) ||
+                      (e.photo_i != nullptr && e.photo_j != nullptr),
+                  "dense BA: edge without data");
   }
 }
 
@@ -394,7 +466,7 @@ GridCamera GridCamera::FromInput(int input_width, int input_height, double fx, d
 bool DenseBAOptions::Check() const {
   return iterations >= 0 && lambda >= 0 && pose_diagonal >= 0 && depth_damping > 0 &&
          confidence_scale > 0 && min_point_depth_ratio > 0 && min_inverse_depth > 0 &&
-         prior_weight >= 0 && huber_px >= 0;
+         prior_weight >= 0 && huber_px >= 0 && photometric_weight >= 0 && photometric_huber > 0;
 }
 
 bool ProjectGridPixel(const GridCamera& cam, const SE3& world_from_cam_i,
@@ -425,7 +497,10 @@ double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
         MakeEdgeGeometry(*kfs[edge.i].world_from_cam, *kfs[edge.j].world_from_cam);
     const float* rho = kfs[edge.i].inv_depth;
     Eigen::Vector2d pi;
-    for (int v = 0, p = 0; v < cam.height; ++v) {
+    if (edge.photo_i != nullptr && edge.photo_j != nullptr)
+      costs[e] += PhotometricCost(eg, *edge.photo_i, *edge.photo_j, rho, opt, &valid[e]);
+    const int rows = edge.target != nullptr ? cam.height : 0;
+    for (int v = 0, p = 0; v < rows; ++v) {
       for (int u = 0; u < cam.width; ++u, ++p) {
         const Eigen::Vector2f& tw = edge.weight[p];
         const Eigen::Vector2f& tg = edge.target[p];

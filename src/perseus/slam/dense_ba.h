@@ -63,6 +63,10 @@ struct DenseBAOptions {
   double prior_weight = 0.05;
   // Huber threshold on each residual axis, grid pixels (0 = plain least squares).
   double huber_px = 0.0;
+  // Weight of each photometric residual (per gray level², before confidence_scale) and its Huber
+  // threshold (gray levels).
+  double photometric_weight = 1e-3;
+  double photometric_huber = 8.0;
   // When true, a step that raises the cost is rejected and lambda is multiplied by 10 (and
   // divided by 10 after an accepted step). DROID's fixed damping is `false` (cheaper).
   bool adaptive_damping = false;
@@ -83,11 +87,31 @@ struct BAKeyframe {
 
 // An edge i→j: for each grid pixel of i, the target position in j (grid pixels) and per-axis
 // confidence in [0, 1]. Confidence 0 (or a non-finite target) removes the pixel.
+// A keyframe's image for the dense direct photometric term, at a working resolution of
+// `stride` pixels per grid pixel: intensities with their local mean removed (robust to the light's
+// fall-off and to per-frame brightness), their gradients, and the pixels used as residuals
+// (those with enough gradient), each tied to the grid cell whose inverse depth it uses.
+struct PhotometricImage {
+  GridCamera camera;         // intrinsics at the working resolution
+  int stride = 4;            // working pixels per grid pixel
+  std::vector<float> value;  // width × height, row-major
+  std::vector<float> grad_x, grad_y;
+  struct Pixel {
+    float x, y, value;
+    int cell;
+  };
+  std::vector<Pixel> pixels;  // residual pixels of this image as a source
+};
+
 struct BAEdge {
   int i = 0;
   int j = 0;
-  const Eigen::Vector2f* target = nullptr;  // grid size
+  const Eigen::Vector2f* target = nullptr;  // grid size; null: no correspondence term
   const Eigen::Vector2f* weight = nullptr;  // grid size
+  // Optional photometric term: pixels of i compared with j's image at their projection,
+  // r = value_i(x) − value_j(π(x)).
+  const PhotometricImage* photo_i = nullptr;
+  const PhotometricImage* photo_j = nullptr;
 };
 
 struct DenseBASummary {

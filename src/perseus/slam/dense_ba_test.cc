@@ -115,6 +115,97 @@ TEST(DenseBA, SchurSolveEqualsDenseSolveOfFullSystem) {
       << sys.schur_step.head(12).transpose();
 }
 
+// A photometric image of a smooth analytic pattern at `s` working pixels per grid pixel.
+PhotometricImage PatternImage(const GridCamera& grid, int s, double phase) {
+  PhotometricImage img;
+  img.stride = s;
+  img.camera = {grid.width * s, grid.height * s,           grid.fx * s,
+                grid.fy * s,    (grid.cx + 0.5) * s - 0.5, (grid.cy + 0.5) * s - 0.5};
+  const int W = img.camera.width, H = img.camera.height;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      // Low frequency: the analytic gradient then matches the slope of the bilinear interpolant
+      // that the cost sees to well under 1%.
+      const double a = 0.06 * x + phase, b = 0.05 * y;
+      img.value.push_back(static_cast<float>(100 * std::sin(a) * std::cos(b)));
+      img.grad_x.push_back(static_cast<float>(100 * 0.06 * std::cos(a) * std::cos(b)));
+      img.grad_y.push_back(static_cast<float>(-100 * 0.05 * std::sin(a) * std::sin(b)));
+      if (x > 1 && y > 1 && x < W - 2 && y < H - 2 && (x + y) % 3 == 0)
+        img.pixels.push_back({float(x), float(y), img.value.back(), (y / s) * grid.width + x / s});
+    }
+  return img;
+}
+
+TEST(DenseBA, GradientOfTheCostMatchesTheLinearSystem) {
+  // The right-hand side g must be −½ ∇cost for every term (flow with Huber, photometric, prior):
+  // this checks every Jacobian of the assembled system numerically.
+  Rng rng = testing::TestRng();
+  SyntheticBAProblemOptions o;
+  o.num_keyframes = 3;
+  o.grid_width = 6;
+  o.grid_height = 5;
+  SyntheticBAProblem P = MakeSyntheticBAProblem(o, rng);
+  Perturb(&P, 1, 0.01, 0.05, rng);
+  for (auto& tg : P.targets)
+    for (auto& x : tg) x += Eigen::Vector2f(rng.Normal(0, 0.3), rng.Normal(0, 0.3));
+  std::vector<PhotometricImage> photo;
+  for (int k = 0; k < 3; ++k) photo.push_back(PatternImage(P.cam, 4, 0.2 * k));
+  std::vector<float> prior(P.cam.size(), 0.0f);
+  for (int p = 0; p < P.cam.size(); p += 3) prior[p] = 0.9f;
+  DenseBAOptions opt;
+  opt.huber_px = 0.2;
+  opt.photometric_weight = 0.01;
+  opt.photometric_huber = 1e3;  // smooth cost for the numerical derivative (Huber: flow term)
+  opt.lambda = 0;
+  opt.pose_diagonal = 0;
+  std::vector<BAKeyframe> kfs = P.Keyframes(1);
+  kfs[1].inv_depth_prior = prior.data();
+  std::vector<BAEdge> edges = P.Edges();
+  for (BAEdge& e : edges) {
+    e.photo_i = &photo[e.i];
+    e.photo_j = &photo[e.j];
+  }
+  const DenseBALinearSystem sys = BuildDenseBALinearSystem(P.cam, kfs, edges, opt);
+  const int n = P.cam.size();
+  const int np = 12;
+  const double h = 1e-6;
+  auto cost = [&]() { return DenseBACost(P.cam, kfs, edges, opt); };
+  double max_rel = 0;
+  for (int a = 0; a < 2; ++a)  // free poses 1 and 2
+    for (int d = 0; d < 6; ++d) {
+      const SE3 saved = P.poses[a + 1];
+      Vec6 dx = Vec6::Zero();
+      dx[d] = h;
+      P.poses[a + 1] = SE3::Exp(dx) * saved;
+      const double cp = cost();
+      P.poses[a + 1] = SE3::Exp(-dx) * saved;
+      const double cm = cost();
+      P.poses[a + 1] = saved;
+      const double num = -0.25 * (cp - cm) / h;
+      max_rel = std::max(max_rel, std::abs(num - sys.g[6 * a + d]) / (1e-3 + std::abs(num)));
+      EXPECT_NEAR(sys.g[6 * a + d], num, 2e-2 * (1e-3 + std::abs(num))) << "pose " << a << " " << d;
+    }
+  // Per depth only a few photometric pixels contribute, and the slope of the bilinear interpolant
+  // differs locally from the sampled gradient: compare against the block's scale.
+  std::vector<std::pair<int, double>> numeric;
+  double scale = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int p = 0; p < n; p += 4) {
+      const float saved = P.depths[k][p];
+      P.depths[k][p] = saved + 1e-3f;
+      const double cp = cost();
+      P.depths[k][p] = saved - 1e-3f;
+      const double cm = cost();
+      P.depths[k][p] = saved;
+      numeric.emplace_back(np + k * n + p, -0.25 * (cp - cm) / 1e-3);
+      scale = std::max(scale, std::abs(numeric.back().second));
+    }
+  ASSERT_GT(scale, 0);
+  for (const auto& [index, num] : numeric)
+    EXPECT_NEAR(sys.g[index], num, 0.02 * scale + 0.02 * std::abs(num)) << "depth " << index;
+  (void)max_rel;
+}
+
 TEST(DenseBA, RecoversExactPosesAndDepthsFromPerturbedStart) {
   Rng rng = testing::TestRng();
   SyntheticBAProblemOptions o;

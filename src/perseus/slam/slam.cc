@@ -25,7 +25,9 @@ struct Keyframe {
   int frame_index = 0;
   int segment = 0;
   cv::Mat image;
+  cv::Mat valid;
   CorrespondenceFrame corr;
+  PhotometricImage photo;  // empty pixels when the photometric term is off
   SE3 world_from_cam;
   std::vector<float> inv_depth;
   std::vector<float> prior;  // empty: none; entries ≤ 0: missing
@@ -130,6 +132,7 @@ class Slam::Impl {
       for (int p = 0; p < grid_.size(); ++p)
         r.inv_depth.at<float>(p) = static_cast<float>(kf->inv_depth[p] / scale_);
       r.image = kf->image;
+      r.valid = kf->valid;
       out.push_back(std::move(r));
     }
     return out;
@@ -281,7 +284,11 @@ class Slam::Impl {
     kf->frame_index = index;
     kf->segment = segment_;
     kf->image = frame.image.clone();
+    kf->valid = frame.valid.empty() ? cv::Mat() : frame.valid.clone();
     kf->corr = std::move(corr);
+    if (opt_.photometric_weight > 0)
+      kf->photo = MakePhotometricImage(kf->corr, grid_, opt_.correspondence,
+                                       opt_.photometric_min_gradient2, opt_.photometric_step);
     kf->world_from_cam = pose;
     const int n = grid_.size();
     if (!frame.depth_mm.empty()) {
@@ -450,7 +457,8 @@ class Slam::Impl {
   }
 
   void RunBA(const std::vector<Keyframe*>& seg, int lo, int hi, const std::vector<Edge*>& active,
-             const std::map<int64_t, int>& slot, int num_fixed, DenseBAOptions ba, int iterations) {
+             const std::map<int64_t, int>& slot, int num_fixed, DenseBAOptions ba, int iterations,
+             bool backend = false) {
     std::vector<BAKeyframe> kfs;
     for (int k = lo; k < hi; ++k) {
       BAKeyframe b;
@@ -460,13 +468,21 @@ class Slam::Impl {
       b.fixed = k - lo < num_fixed;
       kfs.push_back(b);
     }
+    const bool photo = opt_.photometric_weight > 0 && (backend || opt_.photometric_in_frontend);
     std::vector<BAEdge> edges;
-    for (const Edge* e : active)
-      if (e->measured)
-        edges.push_back({slot.at(e->i), slot.at(e->j), e->m.target.data(), e->m.weight.data()});
+    for (const Edge* e : active) {
+      if (!e->measured) continue;
+      BAEdge b{slot.at(e->i), slot.at(e->j), e->m.target.data(), e->m.weight.data()};
+      if (photo) {
+        b.photo_i = &seg[lo + b.i]->photo;
+        b.photo_j = &seg[lo + b.j]->photo;
+      }
+      edges.push_back(b);
+    }
     if (edges.empty()) return;
     ba.iterations = iterations;
     ba.prior_weight = opt_.prior_weight;
+    ba.photometric_weight = opt_.photometric_weight;
     RunDenseBA(grid_, kfs, edges, ba);
   }
 
@@ -561,7 +577,7 @@ class Slam::Impl {
           Measure(&e);
           active.push_back(&e);
         }
-        RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations);
+        RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
       }
     }
   }

@@ -52,8 +52,10 @@ struct SlamOptions {
   int suppression_radius = 1;        // no two proximity edges of a keyframe this close in index
   int updates_per_keyframe = 2;      // one update = new correspondences + ba_iterations of BA
   int ba_iterations = 2;
-  int reestimate_updates = 2;  // an edge's correspondence is re-measured for this many updates
-  int max_edge_age = 20;       // then its measurement is frozen (DROID: 20 updates)
+  // Ageing: an edge's correspondence is re-measured in its first this-many updates (as the
+  // geometry improves), then frozen and reused by every later BA while both keyframes are in the
+  // window (DROID re-measures for 20 updates on a GPU; on a CPU flow is the budget).
+  int reestimate_updates = 2;
   double keyframe_removal_distance = 1.0;  // remove a keyframe closer than this to both
                                            // neighbours (grid px)
   double frame_distance_beta = 0.3;
@@ -77,6 +79,14 @@ struct SlamOptions {
   // Non-keyframe poses: SE3 interpolation, then motion-only BA against both neighbours.
   bool refine_non_keyframes = true;
   int non_keyframe_iterations = 4;
+
+  // Dense direct photometric term in BA (0 = off, flow correspondences only): weight per
+  // residual (gray levels², × confidence scale), residual pixels with squared gradient ≥
+  // photometric_min_gradient2 on every photometric_step-th pixel of the working resolution.
+  double photometric_weight = 0.0;
+  double photometric_min_gradient2 = 4.0;
+  int photometric_step = 2;
+  bool photometric_in_frontend = true;
 
   // RGB-D: weight of the depth prior inside BA (α at normalised scale).
   double prior_weight = 0.05;
@@ -119,6 +129,7 @@ struct KeyframeResult {
   SE3 world_from_cam;  // translation in output units (see SlamResult::unit)
   cv::Mat inv_depth;   // CV_32F grid, 1 / output unit
   cv::Mat image;       // the SLAM input image
+  cv::Mat valid;       // CV_8U valid-pixel mask of the input (empty: all valid)
 };
 
 struct SlamTiming {

@@ -1,0 +1,39 @@
+#!/bin/bash
+# SLAM benchmark on simulated phantoms (issue 5): renders the sequences (fixed seeds) with
+# `perseus simulate`, runs `perseus run` in RGB and RGB-D mode (prior: ground-truth depth with 5%
+# smooth noise and a 3% scale error) and prints one line per sequence and mode with the ATE
+# (evaluate_trajectory.py) and the run's own figures (fps, global BA, keyframe depth error).
+#
+# usage: run_benchmark.sh PERSEUS_BINARY WORK_DIR [FRAMES] [DIFFICULTY]
+set -euo pipefail
+BIN=$1
+WORK=$2
+FRAMES=${3:-600}
+DIFF=${4:-real}
+HERE=$(cd "$(dirname "$0")" && pwd)
+mkdir -p "$WORK"
+# name phantom seed
+SEQUENCES="cao1 cao 11
+cao2 cao 12
+cao3 cao 13
+bph1 bph 21
+bph2 bph 22"
+echo "$SEQUENCES" | while read -r name phantom seed; do
+  data="$WORK/${name}_${DIFF}"
+  if [ ! -f "$data/poses_gt.tum" ]; then
+    "$BIN" -q simulate --phantom "$phantom" --seed "$seed" --frames "$FRAMES" --difficulty "$DIFF" \
+      --size 480x480 --calib-images 0 --out "$data" --overwrite
+  fi
+  for mode in rgb rgbd; do
+    out="$WORK/${name}_${DIFF}_${mode}"
+    extra=()
+    if [ "$mode" = rgbd ]; then
+      extra=(--depth "$data/depth" --prior-noise 0.05 --prior-scale 1.03)
+    fi
+    /usr/bin/time -f "peak_rss_kb %M" "$BIN" -q run --input "$data" --camera "$data/camera.yaml" \
+      --mode "$mode" "${extra[@]}" --eval-depth "$data/depth" --out "$out" > "$out.log" 2>&1 || true
+    ate=$(/usr/bin/python3 "$HERE/evaluate_trajectory.py" "$out/trajectory.tum" "$data/poses_gt.tum" 2>/dev/null || echo '{}')
+    echo "$name $DIFF $mode $ate"
+    grep -E "frames|frontend|keyframe depth|peak_rss" "$out.log" | sed 's/^/    /'
+  done
+done
