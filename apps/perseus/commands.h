@@ -7,6 +7,7 @@
 namespace perseus::cli {
 
 void AddCameraCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 void AddHandEyeCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
