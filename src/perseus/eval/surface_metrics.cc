@@ -119,11 +119,12 @@ SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const Poi
 
   // Coverage: CT → reconstruction, a ball query that stops at the first point found.
   const float radius = static_cast<float>(options.coverage_threshold_mm);
+  const std::vector<uint32_t> ct_order = SpatialOrder(ct.points);
   const size_t covered = tbb::parallel_reduce(
       tbb::blocked_range<size_t>(0, ct.size(), 4096), size_t{0},
       [&](const tbb::blocked_range<size_t>& r, size_t acc) {
-        for (size_t i = r.begin(); i != r.end(); ++i)
-          acc += rec_index.AnyWithin(ct.points[i], radius);
+        for (size_t k = r.begin(); k != r.end(); ++k)
+          acc += rec_index.AnyWithin(ct.points[ct_order[k]], radius);
         return acc;
       },
       [](size_t a, size_t b) { return a + b; });

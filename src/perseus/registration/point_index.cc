@@ -1,6 +1,10 @@
 #include "perseus/registration/point_index.h"
 
+#include <algorithm>
 #include <limits>
+#include <utility>
+
+#include <Eigen/Geometry>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -45,17 +49,53 @@ class AnyResultSet {
   bool found_ = false;
 };
 
+// Spreads the low 21 bits of x to every third bit (for a 63-bit Morton code).
+uint64_t Spread(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
 }  // namespace
 
+std::vector<uint32_t> SpatialOrder(const std::vector<Eigen::Vector3f>& pts) {
+  Eigen::AlignedBox3f box;
+  for (const auto& p : pts) box.extend(p);
+  const Eigen::Vector3f lo = box.min();
+  const float extent = std::max(box.sizes().maxCoeff(), 1e-20f);
+  const float scale = static_cast<float>((1 << 21) - 1) / extent;
+  std::vector<std::pair<uint64_t, uint32_t>> keys(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3f q = (pts[i] - lo) * scale;
+    keys[i] = {Spread(static_cast<uint64_t>(q.x())) | Spread(static_cast<uint64_t>(q.y())) << 1 |
+                   Spread(static_cast<uint64_t>(q.z())) << 2,
+               static_cast<uint32_t>(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint32_t> order(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) order[i] = keys[i].second;
+  return order;
+}
+
 struct PointIndex::Impl {
-  std::vector<Eigen::Vector3f> points;
+  std::vector<Eigen::Vector3f> points;  // as given
+  std::vector<Eigen::Vector3f> sorted;  // in spatial order, what the tree holds
+  std::vector<uint32_t> original;       // sorted index -> given index
   CloudAdaptor adaptor;
   std::unique_ptr<Tree> tree;
 };
 
 PointIndex::PointIndex(std::vector<Eigen::Vector3f> points) : impl_(std::make_unique<Impl>()) {
   impl_->points = std::move(points);
-  impl_->adaptor.points = &impl_->points;
+  impl_->original = SpatialOrder(impl_->points);
+  impl_->sorted.resize(impl_->points.size());
+  for (size_t i = 0; i < impl_->points.size(); ++i)
+    impl_->sorted[i] = impl_->points[impl_->original[i]];
+  impl_->adaptor.points = &impl_->sorted;
   impl_->tree = std::make_unique<Tree>(3, impl_->adaptor,
                                        nanoflann::KDTreeSingleIndexAdaptorParams(/*leaf=*/16));
 }
@@ -79,7 +119,7 @@ bool PointIndex::Nearest(const Eigen::Vector3f& query, uint32_t* index, float* d
   impl_->tree->findNeighbors(result, query.data(), nanoflann::SearchParams());
   if (result.size() == 0) return false;
   if (max_distance > 0 && d > max_distance * max_distance) return false;
-  *index = i;
+  *index = impl_->original[i];
   *distance_sq = d;
   return true;
 }
@@ -94,6 +134,7 @@ void PointIndex::KNearest(const Eigen::Vector3f& query, int k, std::vector<uint3
       impl_->tree->knnSearch(query.data(), n, indices->data(), distances_sq->data());
   indices->resize(found);
   distances_sq->resize(found);
+  for (auto& i : *indices) i = impl_->original[i];
 }
 
 bool PointIndex::AnyWithin(const Eigen::Vector3f& query, float radius) const {

@@ -40,6 +40,11 @@ class PointIndex {
   std::unique_ptr<Impl> impl_;
 };
 
+// A permutation that visits the points in Morton (Z) order, so consecutive queries hit nearby
+// parts of a tree: for a million points in arbitrary order this makes batched queries several
+// times faster than visiting them as given.
+std::vector<uint32_t> SpatialOrder(const std::vector<Eigen::Vector3f>& points);
+
 // Unit normals by principal component analysis of each point's k nearest neighbours (the
 // direction of least spread). The sign is arbitrary; point-to-plane distances do not depend on
 // it. A point with fewer than 3 neighbours gets a zero normal.
