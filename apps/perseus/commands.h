@@ -12,6 +12,8 @@ void AddSimulateCommand(CLI::App& app);
 void AddHandEyeCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddInferCommand(CLI::App& app);
+void AddCalibrateCommand(CLI::App& app);
+void AddUndistortCommand(CLI::App& app);
 // New subcommands: declare here, define in <name>_command.cc, call in main.cc.
 
 }  // namespace perseus::cli

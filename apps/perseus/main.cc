@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   perseus::cli::AddSimulateCommand(app);
   perseus::cli::AddEvalCommand(app);
   perseus::cli::AddInferCommand(app);
+  perseus::cli::AddCalibrateCommand(app);
+  perseus::cli::AddUndistortCommand(app);
 
   app.parse_complete_callback([&] {
     perseus::InitLogging(verbose ? perseus::LogLevel::kVerbose
