@@ -170,6 +170,9 @@ def main():
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--init", help="start from this TorchScript model (a previous run's .pt)")
+    ap.add_argument("--eval-only", action="store_true",
+                    help="re-evaluate the model already in --out (its card keeps the training record)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     cv2.setNumThreads(args.threads)
@@ -186,6 +189,20 @@ def main():
     if not train_dirs:
         raise SystemExit(f"no training folders ({train_re}) in {args.data}")
     print("train:", [os.path.basename(d) for d in train_dirs])
+    name = {"seg-cao": "perseus_seg_cao", "seg-bph": "perseus_seg_bph", "depth": "perseus_depth"}[args.task]
+    onnx_path = os.path.join(args.out, name + ".onnx")
+    ts_path = os.path.join(args.out, name + ".pt")
+    k = len(spec["classes"]) if kind else None
+    if args.eval_only:
+        import yaml
+        with open(os.path.join(args.out, name + ".yaml")) as f:
+            training = yaml.safe_load(f)["training"]
+    else:
+        training = train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts_path, k)
+    evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, k)
+
+
+def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts_path, k):
     train = [load_set(d, size)[0] for d in train_dirs]
     img = np.concatenate([t["img"] for t in train])
     mask = np.concatenate([t["mask"] for t in train]).astype(np.int64)
@@ -195,11 +212,12 @@ def main():
     print(f"{n} training frames at {size}x{size}")
 
     if kind:
-        k = len(spec["classes"])
         model = UNet(k, channels=channels)
     else:
-        k = None
         model = UNet(1, channels=channels, out_kind="depth_mm", depth_unit_mm=20.0)
+    if args.init:
+        model.load_state_dict(torch.jit.load(args.init).state_dict())
+        print("initialised from", args.init)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     budget = args.minutes * 60.0
     start = time.time()
@@ -232,23 +250,15 @@ def main():
     train_s = time.time() - start
     model.eval()
 
-    name = {"seg-cao": "perseus_seg_cao", "seg-bph": "perseus_seg_bph", "depth": "perseus_depth"}[args.task]
     os.makedirs(args.out, exist_ok=True)
-    onnx_path = os.path.join(args.out, name + ".onnx")
-    ts_path = os.path.join(args.out, name + ".pt")
     example = torch.zeros(1, 3, size, size)
     export(model, example, onnx_path, ts_path)
 
-    test_dirs = list_sets(args.data, test_re)
-    print("test: ", [os.path.basename(d) for d in test_dirs])
-    tests = {os.path.basename(d): load_set(d, size) for d in test_dirs}
-    results = evaluate_onnx(onnx_path, args.task, tests, size, k)
-    print(json.dumps(results, indent=1))
-
-    training = {
+    return {
         "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} "
                   f"--minutes {args.minutes} --batch {args.batch} --crop {args.crop} "
-                  f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed}",
+                  f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed}"
+                  + (f" --init {os.path.basename(args.init)} (continued)" if args.init else ""),
         "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
                 "(default Preprocessor, 384x384)",
         "train_sets": [os.path.basename(d) for d in train_dirs],
@@ -258,6 +268,15 @@ def main():
         "final_loss": round(float(np.mean(losses[-50:])), 4),
         "architecture": f"U-Net, channels {list(channels)}, {sum(p.numel() for p in model.parameters())} parameters",
     }
+
+
+def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, k):
+    test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
+    test_dirs = list_sets(args.data, test_re)
+    print("test: ", [os.path.basename(d) for d in test_dirs])
+    tests = {os.path.basename(d): load_set(d, size) for d in test_dirs}
+    results = evaluate_onnx(onnx_path, args.task, tests, size, k)
+    print(json.dumps(results, indent=1))
     evaluation = {}
     for set_name, r in results.items():
         if kind:

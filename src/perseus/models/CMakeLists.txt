@@ -28,3 +28,22 @@ endif()
 # Preprocesses simulated datasets exactly as at run time, for training/train.py.
 add_executable(perseus_prepare_training_data tools/prepare_training_data_main.cc)
 target_link_libraries(perseus_prepare_training_data PRIVATE perseus::models CLI11::CLI11)
+
+# perseus infer end to end on the fixtures (one image; the error path of an unimportable model).
+if(PERSEUS_BUILD_TESTS)
+  set(fixtures ${CMAKE_CURRENT_SOURCE_DIR}/testdata)
+  add_test(NAME cli_infer_segmentation
+    COMMAND perseus infer --model ${fixtures}/tiny_seg.yaml --input ${fixtures}/tiny_input.png
+            --out ${CMAKE_CURRENT_BINARY_DIR}/infer_seg)
+  set_tests_properties(cli_infer_segmentation PROPERTIES
+    PASS_REGULAR_EXPRESSION "tiny-seg: 1 frames")
+  add_test(NAME cli_infer_depth
+    COMMAND perseus infer --model ${fixtures}/tiny_depth.yaml --input ${fixtures}/tiny_input.png
+            --out ${CMAKE_CURRENT_BINARY_DIR}/infer_depth)
+  set_tests_properties(cli_infer_depth PROPERTIES PASS_REGULAR_EXPRESSION "tiny-depth: 1 frames")
+  add_test(NAME cli_infer_unsupported_op_fails
+    COMMAND perseus infer --model ${fixtures}/layernorm_op.yaml --input ${fixtures}/tiny_input.png
+            --out ${CMAKE_CURRENT_BINARY_DIR}/infer_bad)
+  set_tests_properties(cli_infer_unsupported_op_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "error: .*cannot be imported by OpenCV.*LayerNormalization")
+endif()

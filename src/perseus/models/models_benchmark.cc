@@ -56,11 +56,16 @@ void BM_Depth(benchmark::State& state, const std::string& card) {
                  std::to_string(c.input_height));
 }
 
-BENCHMARK_CAPTURE(BM_Segment, demo_onnx, "models/perseus_seg.yaml")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Segment, demo_torchscript, "models/perseus_seg_ts.yaml")
+BENCHMARK_CAPTURE(BM_Segment, cao_onnx, "models/perseus_seg_cao.yaml")
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Depth, demo_onnx, "models/perseus_depth.yaml")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Depth, demo_torchscript, "models/perseus_depth_ts.yaml")
+BENCHMARK_CAPTURE(BM_Segment, cao_torchscript, "models/perseus_seg_cao_ts.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Segment, bph_onnx, "models/perseus_seg_bph.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Segment, bph_torchscript, "models/perseus_seg_bph_ts.yaml")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Depth, onnx, "models/perseus_depth.yaml")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Depth, torchscript, "models/perseus_depth_ts.yaml")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, fixture_onnx, "src/perseus/models/testdata/tiny_seg.yaml")
     ->Unit(benchmark::kMillisecond);

@@ -217,3 +217,38 @@ TEST(Overlay, UsesTheCardsClassColours) {
 
 }  // namespace
 }  // namespace perseus::models
+
+namespace perseus::models {
+namespace {
+
+// The committed demo models (models/): their cards validate against the real models, and they
+// give sane outputs on a frame (shape, classes in range, depth finite and positive).
+class DemoModel : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DemoModel, LoadsAndRunsOnAPreprocessedSizeFrame) {
+  const std::string path = perseus::testing::SourceDir() + "/models/" + GetParam();
+  const ModelCard card = ReadModelCard(path);
+  if (card.runtime == Runtime::kTorchScript && !TorchScriptAvailable()) GTEST_SKIP();
+  cv::Mat frame(384, 384, CV_8UC3);
+  cv::randu(frame, 0, 255);
+  if (card.task == Task::kSegmentation) {
+    const Segmentation s = CreateSegmenter(card)->Segment(frame);
+    EXPECT_EQ(s.labels.size(), frame.size());
+    double max_label = 0;
+    cv::minMaxLoc(s.labels, nullptr, &max_label);
+    EXPECT_LT(max_label, card.classes.size());
+  } else {
+    const DepthPrediction d = CreateDepthEstimator(card)->Estimate(frame);
+    EXPECT_EQ(d.depth_mm.size(), frame.size());
+    EXPECT_TRUE(AllFinite(d.depth_mm));
+    EXPECT_GT(cv::countNonZero(d.valid), 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Committed, DemoModel,
+                         ::testing::Values("perseus_seg_cao.yaml", "perseus_seg_cao_ts.yaml",
+                                           "perseus_seg_bph.yaml", "perseus_seg_bph_ts.yaml",
+                                           "perseus_depth.yaml", "perseus_depth_ts.yaml"));
+
+}  // namespace
+}  // namespace perseus::models

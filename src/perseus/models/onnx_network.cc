@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
 
 #include "perseus/models/network.h"
@@ -149,12 +150,38 @@ std::string UnsupportedOpFromMessage(const std::string& msg) {
   return {};
 }
 
+// The informative part of an OpenCV exception: its last non-empty line, without the "> "
+// continuation marker and the "OpenCV(4.6.0) /path/file.cpp:123: error: (-2:...)" prefix.
 std::string LastLine(const std::string& msg) {
-  std::string s = msg;
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  const size_t nl = s.rfind('\n');
-  return nl == std::string::npos ? s : s.substr(nl + 1);
+  std::string last;
+  size_t begin = 0;
+  while (begin <= msg.size()) {
+    size_t end = msg.find('\n', begin);
+    if (end == std::string::npos) end = msg.size();
+    std::string line = msg.substr(begin, end - begin);
+    while (!line.empty() && (line[0] == '>' || line[0] == ' ')) line.erase(0, 1);
+    while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
+    if (!line.empty()) last = line;
+    begin = end + 1;
+  }
+  const size_t err = last.rfind("error: ");
+  if (err != std::string::npos) last = last.substr(err + 7);
+  const size_t paren = last.find(") ");
+  if (!last.empty() && last[0] == '(' && paren != std::string::npos) last = last.substr(paren + 2);
+  return last;
 }
+
+// Silences OpenCV's own logging while importing (the error is reported once, by us).
+class QuietOpenCvLog {
+ public:
+  QuietOpenCvLog() : level_(cv::utils::logging::getLogLevel()) {
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  }
+  ~QuietOpenCvLog() { cv::utils::logging::setLogLevel(level_); }
+
+ private:
+  cv::utils::logging::LogLevel level_;
+};
 
 class OnnxNetwork : public Network {
  public:
@@ -282,6 +309,7 @@ std::unique_ptr<Network> LoadOnnxNetwork(const ModelCard& card, const NetworkOpt
   cv::setNumThreads(options.num_threads);
   cv::dnn::Net net;
   try {
+    const QuietOpenCvLog quiet;
     net = cv::dnn::readNetFromONNX(model);
   } catch (const cv::Exception& e) {
     const std::string op = UnsupportedOpFromMessage(e.what());
