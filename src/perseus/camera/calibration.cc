@@ -391,7 +391,8 @@ CalibrationResult CheckerboardCalibrator::Calibrate() const {
   const bool fix_high_order = reach < options_.full_model_min_reach;
   if (fix_high_order) {
     result.warnings.push_back(
-        fmt::format("the corners reach only {:.0f}% of the field-of-view radius: {} fixed at 0",
+        fmt::format("the corners reach only {:.0f}% of the way to the edge of the field of view: "
+                    "{} fixed at 0",
                     100 * reach, options_.model == CameraModelType::kFisheye ? "k3 and k4" : "k3"));
   }
 

@@ -303,8 +303,8 @@ void CheckCameraMatchesFrames(const CameraModel& camera, const std::string& came
                               const FrameSource& source) {
   const cv::Size s = source.frame_size();
   if (s.width != camera.width() || s.height != camera.height()) {
-    PERSEUS_THROW_INPUT("{}: the calibration is {}x{} but the frames of {} are {}x{}", camera_path,
-                        camera.width(), camera.height(), source.description(), s.width, s.height);
+    PERSEUS_THROW_INPUT("{}: the calibration is {}x{} but the frames are {}x{} ({})", camera_path,
+                        camera.width(), camera.height(), s.width, s.height, source.description());
   }
 }
 

@@ -67,7 +67,7 @@ std::unique_ptr<FrameSource> CreateFrameSource(const std::string& spec,
                                                const FrameSourceOptions& options = {});
 
 // Throws InputError unless the camera's image size is the frames' size:
-// "<camera_path>: the calibration is 320x320 but the frames of <source> are 640x480".
+// "<camera_path>: the calibration is 320x320 but the frames are 640x480 (<source>)".
 void CheckCameraMatchesFrames(const CameraModel& camera, const std::string& camera_path,
                               const FrameSource& source);
 

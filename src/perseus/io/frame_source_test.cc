@@ -183,8 +183,9 @@ TEST(FrameSource, DatasetFolderUsesItsTimestamps) {
   // A calibration of another size is a clear error.
   const FisheyeCamera cam(320, 320, 100, 100, 160, 160, Eigen::Vector4d::Zero());
   src = CreateFrameSource(dir);
-  EXPECT_THAT(ErrorOf([&] { CheckCameraMatchesFrames(cam, "camera.yaml", *src); }),
-              HasSubstr("camera.yaml: the calibration is 320x320 but the frames of"));
+  EXPECT_THAT(
+      ErrorOf([&] { CheckCameraMatchesFrames(cam, "camera.yaml", *src); }),
+      HasSubstr("camera.yaml: the calibration is 320x320 but the frames are 64x48 (dataset"));
   const FisheyeCamera ok(64, 48, 30, 30, 32, 24, Eigen::Vector4d::Zero());
   EXPECT_NO_THROW(CheckCameraMatchesFrames(ok, "camera.yaml", *src));
 }
