@@ -153,6 +153,10 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--registration-field", a->options.registration_field,
                   "Similarity field in the registration YAML (default: ct_from_slam, "
                   "base_from_slam or ct_from_map)");
+  cmd->add_flag("--invert-registration", a->options.invert_registration,
+                "Use the inverse of the registration similarity (e.g. --registration-field "
+                "base_from_ct of a simulated dataset's meta.yaml for a map in the robot base "
+                "frame)");
   cmd->add_option("--icp-max-distance", a->options.icp.max_correspondence_distance,
                   "ICP correspondence distance in mm (must cover the initial error)")
       ->capture_default_str();

@@ -49,10 +49,7 @@ void BM_SurfaceMetrics(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
-BENCHMARK(BM_SurfaceMetrics)
-    ->Args({100000, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_SurfaceMetrics)->Args({100000, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SurfaceMetrics)
     ->Args({1000000, 1})
     ->Args({1000000, 0})

@@ -88,13 +88,15 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
     case Placement::kKnown:
       PERSEUS_CHECK(!run.registration_path.empty(),
                     "{}: known placement needs a registration file (registration.yaml)", label);
-      ct_from_map = ReadSimilarityYaml(run.registration_path, options.registration_field);
+      ct_from_map = ReadSimilarityYaml(run.registration_path, options.registration_field,
+                                       options.invert_registration);
       ev.placement = "known: " + run.registration_path;
       break;
     case Placement::kIcp: {
       Sim3 initial;
       if (!run.registration_path.empty()) {
-        initial = ReadSimilarityYaml(run.registration_path, options.registration_field);
+        initial = ReadSimilarityYaml(run.registration_path, options.registration_field,
+                                     options.invert_registration);
       }
       const std::string before =
           CheckScalesAgree(TransformCloud(initial, map_raw), "initially placed map", ref.ct, "CT",

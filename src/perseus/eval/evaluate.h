@@ -32,7 +32,7 @@ struct RunInputs {
   std::string registration_path;  // registration.yaml (for kKnown, or ICP's initial alignment)
   std::string timing_path;        // timing.csv
   std::string keyframes_dir;      // the folder of keyframes.json (keyframe_views_io.h)
-  std::string masks_dir;          // defaults to <keyframes_dir>/masks
+  std::string masks_dir;          // defaults to <keyframes_dir>/masks or <keyframes_dir>/../masks
 };
 
 // A run folder as the pipeline writes it: map.ply, target.ply, trajectory.tum,
@@ -51,6 +51,9 @@ struct EvaluateOptions {
   Placement placement = Placement::kKnown;
   // Field of the registration YAML (empty: ct_from_slam, base_from_slam or ct_from_map).
   std::string registration_field;
+  // Use the inverse of that similarity (e.g. base_from_ct of a simulated dataset's meta.yaml for
+  // a map that the pipeline registered into the robot base frame).
+  bool invert_registration = false;
   IcpOptions icp;
   SurfaceMetricsOptions surface;
   SegmentationPrecisionOptions segmentation;

@@ -75,8 +75,13 @@ std::vector<KeyframeView> ReadKeyframeViews(const std::string& keyframes_dir,
                                             const std::string& masks_dir_in) {
   const std::string path = (fs::path(keyframes_dir) / "keyframes.json").string();
   CheckFileExists(path, "keyframes file");
-  const std::string masks_dir =
-      masks_dir_in.empty() ? (fs::path(keyframes_dir) / "masks").string() : masks_dir_in;
+  std::string masks_dir = masks_dir_in;
+  if (masks_dir.empty()) {
+    // <folder>/masks, else the run folder's masks/ beside a keyframes/ folder.
+    const fs::path inside = fs::path(keyframes_dir) / "masks";
+    const fs::path beside = fs::path(keyframes_dir).parent_path() / "masks";
+    masks_dir = (fs::is_directory(inside) || !fs::is_directory(beside) ? inside : beside).string();
+  }
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(ReadTextFile(path));

@@ -17,7 +17,8 @@
 //                      keyframe camera's geometry (rectified, width × height) — not the raw
 //                      fisheye image; a mask of another size is an error.
 //
-// The masks folder defaults to <folder of keyframes.json>/masks. Relative paths in the file are
+// The masks folder defaults to <folder of keyframes.json>/masks, else ../masks beside it (the
+// pipeline writes run/keyframes/keyframes.json and run/masks/). Relative paths in the file are
 // relative to the folder of keyframes.json.
 #pragma once
 

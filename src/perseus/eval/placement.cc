@@ -32,13 +32,30 @@ Sim3 SimilarityFromMatrix(const Eigen::Matrix4d& m, const std::string& where) {
 namespace {
 
 Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& where) {
+  // A plain YAML list of rows ([[a, b, c, d], ...], as yaml-cpp writes meta.yaml).
+  if (node.isSeq() && node.size() > 0 && node[0].isSeq()) {
+    const int rows = static_cast<int>(node.size());
+    const int cols = static_cast<int>(node[0].size());
+    Eigen::MatrixXd out(rows, cols);
+    for (int r = 0; r < rows; ++r) {
+      PERSEUS_CHECK(node[r].isSeq() && static_cast<int>(node[r].size()) == cols,
+                    "{}: row {} must have {} numbers", where, r, cols);
+      for (int c = 0; c < cols; ++c) {
+        const cv::FileNode v = node[r][c];
+        PERSEUS_CHECK(v.isReal() || v.isInt(), "{}: entry ({}, {}) is not a number", where, r, c);
+        out(r, c) = static_cast<double>(v);
+      }
+    }
+    return out;
+  }
   cv::Mat m;
   try {
     node >> m;
   } catch (const cv::Exception& e) {
     PERSEUS_THROW_INPUT("{}: not an OpenCV matrix ({})", where, e.msg);
   }
-  PERSEUS_CHECK(!m.empty(), "{}: expected an OpenCV matrix (!!opencv-matrix)", where);
+  PERSEUS_CHECK(!m.empty(), "{}: expected an OpenCV matrix (!!opencv-matrix) or a list of rows",
+                where);
   m.convertTo(m, CV_64F);
   Eigen::MatrixXd out;
   cv::cv2eigen(m, out);
@@ -47,13 +64,16 @@ Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& where) {
 
 }  // namespace
 
-Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field) {
+Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field, bool invert) {
   CheckFileExists(path, "registration file");
+  // OpenCV's parser wants its "%YAML:1.0" header; files written by yaml-cpp (meta.yaml) lack it.
+  std::string text = ReadTextFile(path);
+  if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n---\n" + text;
   cv::FileStorage fs;
   try {
-    fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   } catch (const cv::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not a valid OpenCV YAML file ({})", path, e.msg);
+    PERSEUS_THROW_INPUT("{}: not a valid YAML file ({})", path, e.msg);
   }
   PERSEUS_CHECK(fs.isOpened(), "{}: cannot be parsed as YAML", path);
   std::string name = field;
@@ -101,7 +121,7 @@ Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field) {
                     where, T.scale(), s);
     }
   }
-  return T;
+  return invert ? T.Inverse() : T;
 }
 
 PointCloud TransformCloud(const Sim3& T, const PointCloud& cloud) {

@@ -4,6 +4,7 @@
 // Registration YAML (OpenCV FileStorage, DESIGN §4), any one of:
 //   ct_from_slam: !!opencv-matrix 4x4      # [sR t; 0 0 0 1], the scale inside the matrix
 //   ct_from_slam: { scale: s, R: !!opencv-matrix 3x3, t: !!opencv-matrix 3x1 }
+//   base_from_ct: [[r00, r01, r02, t0], ..., [0, 0, 0, 1]]   # a plain list of rows (meta.yaml)
 // The field name defaults to the first present of ct_from_slam, base_from_slam, ct_from_map;
 // other fields (rmse, inliers, time offset) are ignored. A 4×4 matrix is split into s = det(A)^⅓
 // and R = A / s, which must be a rotation (|RᵀR − I| < 1e-4). A top-level `scale` that
@@ -17,8 +18,10 @@
 
 namespace perseus::eval {
 
-// Throws InputError naming the file and field.
-Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field = "");
+// Throws InputError naming the file and field. A field named the other way round (e.g. the
+// simulator's base_from_ct for a map in the robot base frame) is inverted with `invert`.
+Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field = "",
+                        bool invert = false);
 
 // A similarity from a 4×4 matrix; `where` names it in errors.
 Sim3 SimilarityFromMatrix(const Eigen::Matrix4d& m, const std::string& where);

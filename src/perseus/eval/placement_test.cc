@@ -40,6 +40,22 @@ TEST(Placement, ReadsScaleRotationTranslationFields) {
   EXPECT_LT((T.Matrix() - kT.Matrix()).norm(), 1e-6);
 }
 
+TEST(Placement, ReadsAPlainListOfRowsAndInverts) {
+  // meta.yaml of a simulated dataset (yaml-cpp, no OpenCV header): base_from_ct as rows.
+  const std::string path = testing::TempDir() + "/meta.yaml";
+  const Mat4 m = kT.Matrix();
+  std::string rows;
+  for (int r = 0; r < 4; ++r)
+    rows += fmt::format("{}[{:.17g}, {:.17g}, {:.17g}, {:.17g}]", r ? ", " : "", m(r, 0), m(r, 1),
+                        m(r, 2), m(r, 3));
+  WriteTextFileAtomically(path, "phantom: cao\nseed: 1\nbase_from_ct: [" + rows + "]\n");
+  EXPECT_LT((ReadSimilarityYaml(path, "base_from_ct").Matrix() - m).norm(), 1e-9);
+  EXPECT_LT(
+      (ReadSimilarityYaml(path, "base_from_ct", /*invert=*/true).Matrix() - kT.Inverse().Matrix())
+          .norm(),
+      1e-9);
+}
+
 TEST(Placement, RejectsWhatIsNotASimilarity) {
   const std::string path = testing::TempDir() + "/registration.yaml";
   Mat4 shear = kT.Matrix();

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "perseus/camera/calibration_io.h"
+#include "perseus/eval/placement.h"
 #include "perseus/eval/surface_metrics.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/sim/dataset.h"

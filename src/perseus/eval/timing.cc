@@ -85,11 +85,12 @@ TimingSummary ReadTimingCsv(const std::string& path) {
                   line_no, cols[3]);
     PERSEUS_CHECK(!cols[2].empty(), "{}: line {}: empty phase", path, line_no);
     t.ms_by_phase[cols[2]] += ms;
-    if (cols[2] == "global_ba") {
-      t.global_ba_ms += ms;
+    if (cols[2] == "global_ba") t.global_ba_ms += ms;
+    if (cols[2] == "global_ba" || frame < 0) {
+      t.after_ms += ms;
     } else {
       t.online_ms += ms;
-      if (frame >= 0) frames.insert(frame);
+      frames.insert(frame);
     }
   }
   PERSEUS_CHECK(header, "{}: empty (expected the header 'frame,t_ns,phase,ms')", path);
@@ -97,7 +98,7 @@ TimingSummary ReadTimingCsv(const std::string& path) {
   t.num_frames = static_cast<int>(frames.size());
   t.ms_per_frame_before_global_ba = t.online_ms / t.num_frames;
   t.has_global_ba = !run_frames;
-  t.ms_per_frame_after_global_ba = (t.online_ms + t.global_ba_ms) / t.num_frames;
+  t.ms_per_frame_after_global_ba = (t.online_ms + t.after_ms) / t.num_frames;
   return t;
 }
 

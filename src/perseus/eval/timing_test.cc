@@ -16,13 +16,15 @@ TEST(Timing, BeforeAndAfterGlobalBa) {
                           "0,0,track,10\n0,0,frontend,30\n"
                           "1,40000000,track,12\n1,40000000,frontend,28\n"
                           "2,80000000,track,11\n"
-                          "-1,0,global_ba,300\n");
+                          "-1,0,global_ba,300\n"
+                          "-1,0,mapping,9\n");
   const TimingSummary t = ReadTimingCsv(path);
   EXPECT_EQ(t.num_frames, 3);
   EXPECT_DOUBLE_EQ(t.online_ms, 91);
   EXPECT_DOUBLE_EQ(t.global_ba_ms, 300);
   EXPECT_DOUBLE_EQ(t.ms_per_frame_before_global_ba, 91.0 / 3);
-  EXPECT_DOUBLE_EQ(t.ms_per_frame_after_global_ba, 391.0 / 3);
+  EXPECT_DOUBLE_EQ(t.after_ms, 309);
+  EXPECT_DOUBLE_EQ(t.ms_per_frame_after_global_ba, 400.0 / 3);
   EXPECT_DOUBLE_EQ(t.ms_by_phase.at("frontend"), 58);
   EXPECT_TRUE(t.has_global_ba);
 }
