@@ -13,6 +13,7 @@
 
 #include "commands.h"
 #include "perseus/eval/evaluate.h"
+#include "perseus/eval/placement.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 #include "perseus/util/logging.h"
@@ -85,10 +86,23 @@ void Run(const EvalArgs& a) {
     } else if (mode == "known") {
       o.placement = eval::Placement::kKnown;
     } else {
-      o.placement = r.registration_path.empty() ? eval::Placement::kNone : eval::Placement::kKnown;
-      PERSEUS_LOG_INFO("{}: placement {}", r.name,
-                       r.registration_path.empty() ? "none (no registration file)"
-                                                   : "known from " + r.registration_path);
+      // auto: a registration into the CT (ct_from_slam / ct_from_map) places the map; the
+      // pipeline's base_from_slam does not: its map.ply is already in the robot base frame.
+      const bool to_ct = !r.registration_path.empty() &&
+                         (eval::YamlHasField(r.registration_path, "ct_from_slam") ||
+                          eval::YamlHasField(r.registration_path, "ct_from_map"));
+      o.placement = to_ct ? eval::Placement::kKnown : eval::Placement::kNone;
+      if (to_ct) {
+        PERSEUS_LOG_INFO("{}: placement known from {}", r.name, r.registration_path);
+      } else if (!r.registration_path.empty()) {
+        PERSEUS_LOG_WARN(
+            "{}: {} registers the map to the robot (base_from_slam), not to the CT: no placement "
+            "(for a simulated dataset: --align known:DATASET/meta.yaml --registration-field "
+            "base_from_ct --invert-registration)",
+            r.name, r.registration_path);
+      } else {
+        PERSEUS_LOG_INFO("{}: placement none (no registration file)", r.name);
+      }
     }
     results.push_back(eval::EvaluateRun(r, reference, o));
   }
@@ -148,7 +162,7 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--align", a->align,
                   "Placement in the CT frame: known[:FILE] (registration similarity), icp[:FILE] "
                   "(ICP with scale from FILE or the run's registration, else identity), none, or "
-                  "auto (known if the run has a registration file)")
+                  "auto (known if the run's registration.yaml has ct_from_slam or ct_from_map)")
       ->capture_default_str();
   cmd->add_option("--registration-field", a->options.registration_field,
                   "Similarity field in the registration YAML (default: ct_from_slam, "

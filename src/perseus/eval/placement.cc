@@ -124,6 +124,18 @@ Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field, bool 
   return invert ? T.Inverse() : T;
 }
 
+bool YamlHasField(const std::string& path, const std::string& name) {
+  try {
+    std::string text = ReadTextFile(path);
+    if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n---\n" + text;
+    cv::FileStorage fs(
+        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    return fs.isOpened() && !fs[name].empty() && !fs[name].isNone();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 PointCloud TransformCloud(const Sim3& T, const PointCloud& cloud) {
   PointCloud out = cloud;
   const Eigen::Matrix3f R = T.rotation_matrix().cast<float>();

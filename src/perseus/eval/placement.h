@@ -23,6 +23,9 @@ namespace perseus::eval {
 Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field = "",
                         bool invert = false);
 
+// Whether the YAML file has a field `name` (false for a missing or unreadable file).
+bool YamlHasField(const std::string& path, const std::string& name);
+
 // A similarity from a 4×4 matrix; `where` names it in errors.
 Sim3 SimilarityFromMatrix(const Eigen::Matrix4d& m, const std::string& where);
 
