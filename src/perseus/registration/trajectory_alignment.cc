@@ -184,8 +184,10 @@ TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam, const Traject
       }
     }
     PERSEUS_CHECK(std::isfinite(best_cost),
-                  "registration: no clock offset within ±{:.3f} s gives 3 overlapping poses",
-                  options.max_time_offset_ns * 1e-9);
+                  "registration: the robot log [{:.3f}, {:.3f}] s does not overlap the video "
+                  "[{:.3f}, {:.3f}] s by 3 keyframes for any clock offset within ±{:.3f} s",
+                  base_from_ee.start_ns() * 1e-9, base_from_ee.end_ns() * 1e-9,
+                  slam.start_ns() * 1e-9, slam.end_ns() * 1e-9, options.max_time_offset_ns * 1e-9);
     return best;
   };
   const TrajectoryAlignment coarse =

@@ -1,0 +1,527 @@
+#include "perseus/pipeline/pipeline.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "perseus/camera/calibration_io.h"
+#include "perseus/eval/keyframe_views_io.h"
+#include "perseus/io/robot_log_io.h"
+#include "perseus/io/trajectory_io.h"
+#include "perseus/io/transform_io.h"
+#include "perseus/models/depth_estimator.h"
+#include "perseus/models/frame_list.h"
+#include "perseus/models/model_card.h"
+#include "perseus/models/precomputed.h"
+#include "perseus/models/segmenter.h"
+#include "perseus/util/bounded_queue.h"
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+#include "perseus/util/logging.h"
+#include "perseus/util/timer.h"
+
+namespace perseus::pipeline {
+
+namespace fs = std::filesystem;
+
+void PipelineOptions::Validate() const {
+  PERSEUS_CHECK(!input.empty(), "run: --input is required");
+  PERSEUS_CHECK(!camera_path.empty(), "run: --camera is required");
+  PERSEUS_CHECK(!out_dir.empty(), "run: --out is required");
+  PERSEUS_CHECK(mode == SlamMode::kRgb || !depth.empty(),
+                "run: RGB-D mode needs a depth prior (--depth CARD|DIR)");
+  PERSEUS_CHECK(robot_log.empty() == handeye.empty(),
+                "run: --robot and --handeye go together (the robot log needs the hand-eye "
+                "calibration ee_from_cam to know where the camera is)");
+  PERSEUS_CHECK(source.Check(), "run: invalid frame source options");
+  PERSEUS_CHECK(preprocess.Check(), "run: invalid preprocessing options");
+  PERSEUS_CHECK(slam.Check(), "run: invalid SLAM options");
+  PERSEUS_CHECK(map.Check(), "run: invalid map options");
+  PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
+  PERSEUS_CHECK(model_threads >= 1 && queue_capacity >= 1, "run: invalid thread options");
+}
+
+namespace {
+
+bool IsModelCard(const std::string& path) {
+  const std::string ext = fs::path(path).extension().string();
+  return ext == ".yaml" || ext == ".yml";
+}
+
+// A card for a folder of precomputed maps in the raw frames' geometry, matched by index.
+models::ModelCard PrecomputedCard(const std::string& dir, models::Task task,
+                                  double depth_png_scale_mm) {
+  PERSEUS_CHECK(fs::is_directory(dir), "run: {} is neither a model card (.yaml) nor a folder", dir);
+  models::ModelCard card;
+  card.path = dir;
+  card.model_path = dir;
+  card.name = "precomputed " + dir;
+  card.task = task;
+  card.runtime = models::Runtime::kPrecomputed;
+  card.match = models::MatchBy::kIndex;
+  card.depth_png_scale_mm = depth_png_scale_mm;
+  card.resize_back = models::Interpolation::kNearest;
+  if (task == models::Task::kDepth) {
+    card.output_kind = models::OutputKind::kDepthMm;
+  } else {
+    card.output_kind = models::OutputKind::kProbabilities;
+    // Class names are not known for a plain folder: label k is "class_k".
+    static const std::array<uint8_t, 3> kPalette[] = {{0, 0, 0},     {255, 64, 64}, {64, 160, 255},
+                                                      {255, 200, 0}, {64, 220, 64}, {220, 64, 255}};
+    for (int k = 0; k < 6; ++k) {
+      card.classes.push_back({k == 0 ? "background" : fmt::format("class_{}", k), kPalette[k]});
+    }
+  }
+  return card;
+}
+
+// One frame after capture, preprocessing and depth inference.
+struct PreparedFrame {
+  int64_t index = 0;
+  int64_t t_ns = 0;
+  cv::Mat image;     // SLAM input (rectified, resized)
+  cv::Mat depth_mm;  // depth prior at SLAM input size, or empty
+  double ms_preprocess = 0;
+  double ms_depth = 0;
+  bool depth_dropped = false;
+};
+
+struct Stages {
+  const PipelineOptions* options;
+  const Preprocessor* pre;
+  models::DepthEstimator* depth = nullptr;
+  bool depth_precomputed = false;
+  cv::Size raw_size;
+
+  PreparedFrame Prepare(const Frame& f) const {
+    PreparedFrame p;
+    p.index = f.index;
+    p.t_ns = f.t_ns;
+    Stopwatch sw;
+    p.image = pre->Process(f.image).image;
+    p.ms_preprocess = sw.ElapsedMs();
+    if (depth != nullptr) {
+      sw.Restart();
+      const models::FrameRef ref{f.index, f.t_ns};
+      models::DepthPrediction d;
+      if (depth_precomputed) {
+        // Precomputed maps are in the raw geometry: z-depth is unchanged by rectification, so
+        // nearest-neighbour resampling through the same tables keeps prior and pixels aligned.
+        d = depth->Estimate(f.image, ref);
+        p.depth_mm = pre->ProcessDepth(d.depth_mm);
+      } else {
+        d = depth->Estimate(p.image, ref);  // the models see what SLAM sees
+        p.depth_mm = d.depth_mm;
+      }
+      // A prior that is mostly invalid (a model returning nonsense) is dropped for this frame.
+      const double valid = cv::countNonZero(p.depth_mm > 0) /
+                           std::max(1.0, static_cast<double>(cv::countNonZero(pre->valid_mask())));
+      if (valid < 0.2) {
+        p.depth_mm.release();
+        p.depth_dropped = true;
+      }
+      p.ms_depth = sw.ElapsedMs();
+    }
+    return p;
+  }
+};
+
+std::string FrameDescription(const PipelineOptions& o) {
+  return o.mode == SlamMode::kRgbd ? "RGB-D" : "RGB";
+}
+
+void WriteTimingCsv(const std::string& path, const std::vector<std::string>& rows) {
+  std::string text = "frame,t_ns,phase,ms\n";
+  for (const auto& r : rows) text += r;
+  WriteTextFileAtomically(path, text);
+}
+
+// Moves `staging` onto `target`, replacing an older run there.
+void CommitFolder(const std::string& staging, const std::string& target) {
+  std::error_code ec;
+  const fs::path old = fs::path(target).string() + ".old-" + std::to_string(getpid());
+  const bool existed = fs::exists(target);
+  if (existed) {
+    fs::rename(target, old, ec);
+    PERSEUS_CHECK(!ec, "run: cannot replace the output folder {} ({})", target, ec.message());
+  }
+  fs::rename(staging, target, ec);
+  if (ec) {
+    if (existed) fs::rename(old, target);
+    PERSEUS_THROW_INPUT("run: cannot move the results into {} ({})", target, ec.message());
+  }
+  if (existed) fs::remove_all(old, ec);
+}
+
+}  // namespace
+
+RunSummary RunPipeline(const PipelineOptions& options) {
+  options.Validate();
+  Stopwatch wall;
+  RunSummary summary;
+
+  // --- Inputs, all checked before any work.
+  const CameraCalibration calib = ReadCameraCalibration(options.camera_path);
+  std::unique_ptr<FrameSource> source = CreateFrameSource(options.input, options.source);
+  CheckCameraMatchesFrames(*calib.camera, options.camera_path, *source);
+
+  Trajectory robot;
+  SE3 ee_from_cam;
+  if (!options.robot_log.empty()) {
+    robot = ReadRobotLog(options.robot_log);
+    ee_from_cam = ReadRigidTransformYaml(options.handeye, "ee_from_cam");
+  }
+
+  const models::ModelOptions model_options{options.model_threads};
+  std::unique_ptr<models::Segmenter> segmenter;
+  bool seg_precomputed = false;
+  if (!options.segmentation.empty()) {
+    if (IsModelCard(options.segmentation)) {
+      segmenter = models::LoadSegmenter(options.segmentation, model_options);
+      seg_precomputed = segmenter->card().runtime == models::Runtime::kPrecomputed;
+    } else {
+      segmenter = models::CreatePrecomputedSegmenter(
+          PrecomputedCard(options.segmentation, models::Task::kSegmentation, 0));
+      seg_precomputed = true;
+    }
+  }
+  std::unique_ptr<models::DepthEstimator> depth;
+  bool depth_precomputed = false;
+  if (options.mode == SlamMode::kRgbd) {
+    if (IsModelCard(options.depth)) {
+      depth = models::LoadDepthEstimator(options.depth, model_options);
+      depth_precomputed = depth->card().runtime == models::Runtime::kPrecomputed;
+    } else {
+      depth = models::CreatePrecomputedDepthEstimator(
+          PrecomputedCard(options.depth, models::Task::kDepth, options.depth_png_scale_mm));
+      depth_precomputed = true;
+    }
+  }
+  std::vector<mapping::ClassInfo> classes;
+  if (segmenter) {
+    const auto& cls = segmenter->card().classes;
+    for (size_t k = 0; k < cls.size(); ++k) {
+      classes.push_back({static_cast<uint8_t>(k), cls[k].name,
+                         Color8(cls[k].rgb[0], cls[k].rgb[1], cls[k].rgb[2])});
+      summary.class_names.push_back(cls[k].name);
+    }
+  }
+
+  // Staging folder beside the output: an interrupted run leaves only this behind.
+  const fs::path out = fs::absolute(options.out_dir);
+  EnsureWritableDirectory(out.parent_path().string());
+  const std::string staging =
+      (out.parent_path() / (out.filename().string() + ".partial-" + std::to_string(getpid())))
+          .string();
+  fs::remove_all(staging);
+  EnsureWritableDirectory(staging);
+  struct StagingGuard {
+    std::string dir;
+    bool keep = false;
+    ~StagingGuard() {
+      std::error_code ec;
+      if (!keep) fs::remove_all(dir, ec);
+    }
+  } guard{staging};
+
+  // --- Preprocessing: circle from the first frame unless given.
+  Frame first;
+  PERSEUS_CHECK(source->Next(&first), "run: {} has no frames", options.input);
+  PreprocessorOptions pre_options = options.preprocess;
+  if (!pre_options.circle.valid() && options.detect_circle) {
+    pre_options.circle = DetectEndoscopeCircle(first.image);
+    if (pre_options.circle.valid()) {
+      PERSEUS_LOG_INFO("endoscope circle: centre ({:.1f}, {:.1f}), radius {:.1f} px",
+                       pre_options.circle.cx, pre_options.circle.cy, pre_options.circle.radius);
+    }
+  }
+  const Preprocessor pre(*calib.camera, pre_options);
+  Stages stages{&options, &pre, depth.get(), depth_precomputed, first.image.size()};
+
+  slam::SlamOptions slam_options = options.slam;
+  slam_options.threaded = false;  // the pipeline provides the threads
+  slam::Slam slam(pre.output_camera(), slam_options);
+
+  std::vector<std::string> timing_rows;
+  int64_t total = source->num_frames();
+  if (total > 0 && options.source.every > 1)
+    total = (total + options.source.every - 1) / options.source.every;
+  if (options.source.max_frames > 0 && total > 0)
+    total = std::min(total, options.source.max_frames);
+  ProgressReporter progress("run " + FrameDescription(options), total, options.progress);
+  std::map<int64_t, int64_t> frame_t_ns;
+
+  auto consume = [&](PreparedFrame p) {
+    frame_t_ns[p.index] = p.t_ns;
+    slam::SlamFrame sf;
+    sf.image = p.image;
+    sf.depth_mm = p.depth_mm;
+    sf.valid = pre.valid_mask();
+    sf.t_ns = p.t_ns;
+    slam.Track(std::move(sf));
+    summary.ms_preprocess += p.ms_preprocess;
+    summary.ms_depth += p.ms_depth;
+    summary.depth_invalid_frames += p.depth_dropped;
+    timing_rows.push_back(
+        fmt::format("{},{},preprocess,{:.4f}\n", p.index, p.t_ns, p.ms_preprocess));
+    if (depth) {
+      timing_rows.push_back(fmt::format("{},{},depth,{:.4f}\n", p.index, p.t_ns, p.ms_depth));
+    }
+    ++summary.frames;
+    progress.Increment();
+  };
+
+  if (!options.threaded) {
+    consume(stages.Prepare(first));
+    Frame f;
+    while (source->Next(&f)) consume(stages.Prepare(f));
+  } else {
+    BoundedQueue<PreparedFrame> queue(options.queue_capacity);
+    std::exception_ptr producer_error;
+    std::thread producer([&] {
+      try {
+        queue.Push(stages.Prepare(first));
+        Frame f;
+        while (source->Next(&f)) {
+          if (!queue.Push(stages.Prepare(f))) break;
+        }
+      } catch (...) {
+        producer_error = std::current_exception();
+      }
+      queue.Shutdown();
+    });
+    try {
+      while (auto p = queue.Pop()) consume(std::move(*p));
+    } catch (...) {
+      queue.Shutdown();
+      producer.join();
+      throw;
+    }
+    producer.join();
+    if (producer_error) std::rethrow_exception(producer_error);
+  }
+  progress.Finish("global BA ...");
+  slam.Finish();
+
+  // Per-frame tracking time and status.
+  const auto& results = slam.frame_results();
+  {
+    int k = 0;
+    for (const auto& [index, t_ns] : frame_t_ns) {
+      if (k >= static_cast<int>(results.size())) break;
+      const slam::FrameResult& r = results[k++];
+      summary.ms_track += r.time_ms;
+      summary.frames_lost += r.status == slam::TrackingStatus::kLost;
+      timing_rows.push_back(fmt::format("{},{},track,{:.4f}\n", index, t_ns, r.time_ms));
+    }
+  }
+  const slam::SlamTiming& st = slam.timing();
+  summary.global_ba_s = st.global_ba_s;
+  timing_rows.push_back(fmt::format("-1,0,global_ba,{:.4f}\n", st.global_ba_s * 1e3));
+  timing_rows.push_back(fmt::format("-1,0,trajectory_filler,{:.4f}\n", st.filler_s * 1e3));
+  summary.restarts = slam.num_restarts();
+  if (summary.frames_lost > 0) {
+    summary.warnings.push_back(fmt::format(
+        "{} of {} frames were lost (see timing/summary); "
+        "tracking {} {} time(s)",
+        summary.frames_lost, summary.frames, summary.restarts > 0 ? "restarted" : "recovered",
+        std::max(1, summary.restarts)));
+  }
+  if (summary.depth_invalid_frames > 0) {
+    summary.warnings.push_back(
+        fmt::format("the depth prior was mostly invalid in {} frames and was skipped there",
+                    summary.depth_invalid_frames));
+  }
+
+  // --- Keyframes: segmentation and the map.
+  const std::vector<slam::KeyframeResult> kfs = slam.keyframes();
+  summary.keyframes = static_cast<int>(kfs.size());
+  PERSEUS_CHECK(!kfs.empty(), "run: SLAM produced no keyframes from {} frames ({} lost)",
+                summary.frames, summary.frames_lost);
+  std::vector<mapping::MapKeyframe> map_kfs(kfs.size());
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    const slam::KeyframeResult& kf = kfs[k];
+    mapping::MapKeyframe& m = map_kfs[k];
+    m.id = static_cast<uint32_t>(kf.frame_index);
+    m.t_ns = kf.t_ns;
+    m.world_from_cam = kf.world_from_cam;
+    m.camera = pre.output_camera();
+    m.image = kf.image;
+    m.inv_depth = kf.inv_depth;
+    m.valid_mask = kf.valid.empty() ? pre.valid_mask() : kf.valid;
+    if (segmenter) {
+      Stopwatch sw;
+      const models::FrameRef ref{kf.frame_index, kf.t_ns};
+      if (seg_precomputed) {
+        const cv::Mat raw_sized(stages.raw_size, CV_8UC3, cv::Scalar::all(0));
+        m.labels = pre.ProcessLabels(segmenter->Segment(raw_sized, ref).labels);
+      } else {
+        m.labels = segmenter->Segment(kf.image, ref).labels;
+      }
+      double max_label = 0;
+      cv::minMaxLoc(m.labels, nullptr, &max_label);
+      PERSEUS_CHECK(max_label < static_cast<double>(classes.size()),
+                    "run: the segmentation of frame {} has label {}, but {} names only {} "
+                    "classes",
+                    kf.frame_index, max_label, options.segmentation, classes.size());
+      const double ms = sw.ElapsedMs();
+      summary.ms_segmentation += ms;
+      timing_rows.push_back(
+          fmt::format("{},{},segmentation,{:.4f}\n", kf.frame_index, kf.t_ns, ms));
+    }
+  }
+  Stopwatch map_watch;
+  mapping::SegmentedMap map = mapping::BuildSegmentedMap(map_kfs, classes, options.map);
+  summary.ms_mapping = map_watch.ElapsedMs();
+  timing_rows.push_back(fmt::format("-1,0,mapping,{:.4f}\n", summary.ms_mapping));
+
+  // --- Registration to the robot: the map and trajectory into the base frame, in mm.
+  Trajectory trajectory = slam.trajectory();
+  Sim3 out_from_slam;  // identity unless registered
+  summary.metric = slam.metric();
+  summary.frame = slam.metric() ? "SLAM (mm, from the depth prior)" : "SLAM (arbitrary units)";
+  if (!options.robot_log.empty()) {
+    // Every frame's pose after global BA (keyframes and the refined poses between them): a
+    // short sequence has few keyframes, and the scale and clock offset need many pairs.
+    summary.registration =
+        registration::AlignTrajectoryToRobot(trajectory, robot, ee_from_cam, options.registration);
+    out_from_slam = summary.registration.base_from_slam;
+    summary.registered = true;
+    summary.metric = true;
+    summary.frame = "robot base (mm)";
+    mapping::TransformMap(out_from_slam, &map);
+    std::vector<StampedPose> poses = trajectory.poses();
+    for (auto& p : poses) p.pose = out_from_slam.TransformPose(p.pose);
+    trajectory = Trajectory(std::move(poses));
+    const auto& reg = summary.registration;
+    WriteTransformYaml(staging + "/registration.yaml", "base_from_slam", out_from_slam.Matrix(),
+                       {{"scale", out_from_slam.scale()},
+                        {"position_rmse_mm", reg.position_rmse_mm},
+                        {"rotation_rmse_deg", reg.rotation_rmse_deg},
+                        {"inliers", reg.num_inliers},
+                        {"pairs", reg.num_pairs},
+                        {"time_offset_s", reg.time_offset_ns * 1e-9}});
+  }
+  summary.points = map.all.size();
+  summary.target_points = map.target.size();
+
+  // --- Outputs (all into the staging folder, then renamed into place).
+  mapping::WriteSegmentedMap(staging, map, classes);
+  WriteTum(staging + "/trajectory.tum", trajectory);
+  {
+    std::vector<eval::KeyframeView> views;
+    std::vector<int> indices;
+    const double s = out_from_slam.scale();
+    for (size_t k = 0; k < kfs.size(); ++k) {
+      eval::KeyframeView v{kfs[k].t_ns, out_from_slam.TransformPose(kfs[k].world_from_cam),
+                           pre.output_camera(), cv::Mat(), cv::Mat()};
+      v.mask = map_kfs[k].labels.empty()
+                   ? cv::Mat(v.camera.height(), v.camera.width(), CV_8U, cv::Scalar(0))
+                   : map_kfs[k].labels;
+      cv::Mat inv = mapping::UpsampleInverseDepth(map_kfs[k], options.map);
+      cv::Mat d(inv.size(), CV_32F, cv::Scalar(0));
+      for (int r = 0; r < inv.rows; ++r) {
+        for (int c = 0; c < inv.cols; ++c) {
+          const float x = inv.at<float>(r, c);
+          if (x > options.map.min_inverse_depth) d.at<float>(r, c) = static_cast<float>(s / x);
+        }
+      }
+      v.depth = d;
+      views.push_back(std::move(v));
+      indices.push_back(kfs[k].frame_index);
+    }
+    eval::WriteKeyframeViews(staging + "/keyframes", staging + "/masks", views, indices);
+  }
+  WriteTimingCsv(staging + "/timing.csv", timing_rows);
+
+  summary.wall_s = wall.ElapsedSeconds();
+  summary.fps = summary.frames / std::max(1e-9, summary.wall_s);
+  double online_ms = summary.ms_preprocess + summary.ms_depth + summary.ms_track +
+                     summary.ms_segmentation + summary.ms_mapping + st.filler_s * 1e3;
+  summary.ms_per_frame_before_global_ba = online_ms / std::max(1, summary.frames);
+  summary.ms_per_frame_after_global_ba =
+      (online_ms + st.global_ba_s * 1e3) / std::max(1, summary.frames);
+  summary.out_dir = out.string();
+
+  nlohmann::json j;
+  j["frames"] = summary.frames;
+  j["frames_lost"] = summary.frames_lost;
+  j["keyframes"] = summary.keyframes;
+  j["restarts"] = summary.restarts;
+  j["points"] = summary.points;
+  j["target_points"] = summary.target_points;
+  j["wall_s"] = summary.wall_s;
+  j["fps"] = summary.fps;
+  j["ms_per_frame_before_global_ba"] = summary.ms_per_frame_before_global_ba;
+  j["ms_per_frame_after_global_ba"] = summary.ms_per_frame_after_global_ba;
+  j["global_ba_s"] = summary.global_ba_s;
+  j["ms"] = {{"preprocess", summary.ms_preprocess},
+             {"depth", summary.ms_depth},
+             {"track", summary.ms_track},
+             {"segmentation", summary.ms_segmentation},
+             {"mapping", summary.ms_mapping}};
+  j["mode"] = FrameDescription(options);
+  j["frame"] = summary.frame;
+  j["metric"] = summary.metric;
+  j["classes"] = summary.class_names;
+  if (summary.registered) {
+    const auto& reg = summary.registration;
+    j["registration"] = {{"scale", reg.base_from_slam.scale()},
+                         {"position_rmse_mm", reg.position_rmse_mm},
+                         {"rotation_rmse_deg", reg.rotation_rmse_deg},
+                         {"inliers", reg.num_inliers},
+                         {"pairs", reg.num_pairs},
+                         {"time_offset_s", reg.time_offset_ns * 1e-9}};
+  }
+  j["warnings"] = summary.warnings;
+  WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
+
+  CommitFolder(staging, out.string());
+  guard.keep = true;  // renamed: nothing left to clean
+  for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
+  return summary;
+}
+
+std::string FormatRunSummary(const RunSummary& s) {
+  std::string t;
+  auto row = [&](const std::string& k, const std::string& v) {
+    t += fmt::format("| {:<36} | {:>22} |\n", k, v);
+  };
+  t += fmt::format("| {:<36} | {:>22} |\n|{:-<38}|{:->24}|\n", "run summary", "", "", "");
+  row("frames (lost)", fmt::format("{} ({})", s.frames, s.frames_lost));
+  row("keyframes", fmt::format("{}", s.keyframes));
+  row("points / target points", fmt::format("{} / {}", s.points, s.target_points));
+  row("map frame", s.frame);
+  row("frames per second (whole run)", fmt::format("{:.1f}", s.fps));
+  row("time per frame before global BA", fmt::format("{:.1f} ms", s.ms_per_frame_before_global_ba));
+  row("time per frame after global BA", fmt::format("{:.1f} ms", s.ms_per_frame_after_global_ba));
+  row("global BA", fmt::format("{:.2f} s", s.global_ba_s));
+  if (s.frames > 0) {
+    row("  preprocess / depth / track (per frame)",
+        fmt::format("{:.1f} / {:.1f} / {:.1f} ms", s.ms_preprocess / s.frames,
+                    s.ms_depth / s.frames, s.ms_track / s.frames));
+  }
+  if (s.registered) {
+    row("registration RMSE", fmt::format("{:.3f} mm, {:.2f}°", s.registration.position_rmse_mm,
+                                         s.registration.rotation_rmse_deg));
+    row("registration scale", fmt::format("{:.4f} mm/unit", s.registration.base_from_slam.scale()));
+    row("registration inliers",
+        fmt::format("{} / {}", s.registration.num_inliers, s.registration.num_pairs));
+    row("clock offset (robot − video)",
+        fmt::format("{:.1f} ms", s.registration.time_offset_ns * 1e-6));
+  }
+  t += fmt::format("outputs in {}\n", s.out_dir);
+  return t;
+}
+
+}  // namespace perseus::pipeline

@@ -1,0 +1,106 @@
+// A whole PERSEUS run (DESIGN §1): frames → preprocessing → depth model (RGB-D) → dense SLAM →
+// segmentation of the keyframes → segmented map → registration to the robot → outputs.
+//
+// Two ways to run the same stages:
+//   sequential  one loop, deterministic (files, tests, benchmarks);
+//   threaded    capture + preprocessing + depth inference in one thread, SLAM in the caller's,
+//               joined by a bounded queue (live input; the 2 cores work in parallel).
+// Both produce the same map: SLAM itself always processes frames in order.
+//
+// Output folder (written into a staging folder beside it and renamed into place at the end, so an
+// interrupted run leaves no half-written output; the folder layout is what `perseus eval` reads):
+//   map.ply, target.ply [, target_<class>.ply]   segmented map (mm in the robot base frame when
+//                                                registered; SLAM frame otherwise)
+//   trajectory.tum                               every frame's world_from_cam, same frame
+//   keyframes/keyframes.json [, keyframes/depth/]  keyframe poses, intrinsics, depths
+//   masks/NNNNNN.png                             keyframe label maps (rectified geometry)
+//   registration.yaml                            base_from_slam (4×4 similarity), RMSE, inliers,
+//                                                clock offset (when a robot log is given)
+//   timing.csv                                   frame,t_ns,phase,ms (perseus/eval/timing.h)
+//   summary.json                                 every number of the run
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "perseus/camera/preprocessor.h"
+#include "perseus/io/frame_source.h"
+#include "perseus/mapping/segmented_map.h"
+#include "perseus/registration/trajectory_alignment.h"
+#include "perseus/slam/slam.h"
+#include "perseus/util/progress.h"
+
+namespace perseus::pipeline {
+
+enum class SlamMode { kRgb, kRgbd };
+
+// The pipeline searches the video-to-robot clock offset by default (±250 ms).
+inline registration::TrajectoryAlignmentOptions DefaultRegistrationOptions() {
+  registration::TrajectoryAlignmentOptions o;
+  o.estimate_time_offset = true;
+  return o;
+}
+
+struct PipelineOptions {
+  std::string input;        // frame source (video, image folder, dataset folder, camera)
+  std::string camera_path;  // calibration YAML of the raw frames
+  // Segmentation: a model card (.yaml) or a folder of label maps in the raw frames' geometry
+  // (matched by frame index); empty: no segmentation (every point labelled 0).
+  std::string segmentation;
+  // Depth prior (RGB-D mode): a model card or a folder of depth maps (TIFF mm or 16-bit PNG
+  // with depth_png_scale_mm) in the raw frames' geometry, matched by frame index.
+  std::string depth;
+  double depth_png_scale_mm = 0.01;
+  SlamMode mode = SlamMode::kRgb;
+  // Robot registration: both or neither.
+  std::string robot_log;
+  std::string handeye;
+  std::string out_dir;
+
+  FrameSourceOptions source;
+  PreprocessorOptions preprocess;
+  // Detect the endoscope's circular border from the first frames (when preprocess.circle is
+  // not given).
+  bool detect_circle = true;
+  slam::SlamOptions slam;
+  mapping::SegmentedMapOptions map;
+  registration::TrajectoryAlignmentOptions registration = DefaultRegistrationOptions();
+  int model_threads = 2;
+  bool threaded = false;
+  size_t queue_capacity = 8;
+  ProgressOptions progress;
+
+  // Throws InputError naming the first inconsistent option.
+  void Validate() const;
+};
+
+struct RunSummary {
+  std::string out_dir;
+  int frames = 0;
+  int frames_lost = 0;
+  int keyframes = 0;
+  int restarts = 0;
+  size_t points = 0;
+  size_t target_points = 0;
+  double wall_s = 0;
+  double fps = 0;                            // frames / wall time, whole run
+  double ms_per_frame_before_global_ba = 0;  // online work per frame
+  double ms_per_frame_after_global_ba = 0;   // including the global BA
+  double global_ba_s = 0;
+  double ms_preprocess = 0, ms_depth = 0, ms_track = 0, ms_segmentation = 0, ms_mapping = 0;
+  int depth_invalid_frames = 0;  // frames whose depth prior was mostly invalid and was dropped
+  bool metric = false;           // map in mm (RGB-D prior or robot registration)
+  std::string frame;             // "robot base (mm)", "SLAM (mm)", "SLAM (arbitrary units)"
+  bool registered = false;
+  registration::TrajectoryAlignment registration;
+  std::vector<std::string> class_names;  // index = label
+  std::vector<std::string> warnings;
+};
+
+RunSummary RunPipeline(const PipelineOptions& options);
+
+// The table printed at the end of `perseus run`.
+std::string FormatRunSummary(const RunSummary& summary);
+
+}  // namespace perseus::pipeline

@@ -1,0 +1,201 @@
+#include "perseus/pipeline/pipeline.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "perseus/camera/calibration_io.h"
+#include "perseus/io/point_cloud_io.h"
+#include "perseus/io/trajectory_io.h"
+#include "perseus/io/transform_io.h"
+#include "perseus/registration/point_index.h"
+#include "perseus/sim/dataset.h"
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+#include "perseus/util/testing.h"
+
+namespace perseus::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// One short simulated CAO sequence shared by the tests of this file (rendering is the slow
+// part).
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(fs::temp_directory_path() /
+                           ("perseus_pipeline_test_" + std::to_string(getpid())));
+    sim::SimulatorOptions o;
+    o.width = 256;
+    o.height = 256;
+    o.frames = 90;
+    o.mesh_spacing_mm = 0.5;
+    o.calib_images = 0;
+    o.seed = 7;
+    sim::WriteDataset(o, *dir_ + "/data");
+    sequence_ = new sim::SimulatedSequence(sim::MakeSequence(o));
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
+    delete dir_;
+    delete sequence_;
+  }
+
+  PipelineOptions Options(const std::string& out) const {
+    PipelineOptions o;
+    o.input = *dir_ + "/data";
+    o.camera_path = *dir_ + "/data/camera.yaml";
+    o.segmentation = *dir_ + "/data/mask";
+    o.depth = *dir_ + "/data/depth";
+    o.mode = SlamMode::kRgbd;
+    o.robot_log = *dir_ + "/data/robot.csv";
+    o.handeye = *dir_ + "/data/handeye_gt.yaml";
+    o.out_dir = out;
+    o.preprocess.output_width = 128;
+    o.preprocess.output_height = 128;
+    o.slam.window = 12;
+    o.slam.motion_threshold = 1.0;  // a 16×16 grid
+    o.progress.stream = nullptr;
+    return o;
+  }
+
+  static std::string* dir_;
+  static sim::SimulatedSequence* sequence_;
+};
+std::string* PipelineTest::dir_ = nullptr;
+sim::SimulatedSequence* PipelineTest::sequence_ = nullptr;
+
+TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
+  const std::string out = testing::TempDir() + "/run";
+  const RunSummary s = RunPipeline(Options(out));
+  EXPECT_EQ(s.frames, 90);
+  EXPECT_GE(s.keyframes, 4);
+  EXPECT_LE(s.frames_lost, 2);
+  EXPECT_TRUE(s.registered);
+  EXPECT_GT(s.points, 1000u);
+  EXPECT_GT(s.target_points, 0u);
+  for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "registration.yaml",
+                        "timing.csv", "summary.json", "keyframes/keyframes.json"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
+  }
+  // The trajectory is in the robot base frame, in mm: compare with the truth there.
+  const Trajectory est = ReadTum(out + "/trajectory.tum");
+  double sum_sq = 0;
+  int n = 0;
+  for (const StampedPose& gt : sequence_->ct_from_cam.poses()) {
+    const auto p = est.At(gt.t_ns);
+    if (!p) continue;
+    const Vec3 truth = sequence_->base_from_ct * gt.pose.translation();
+    sum_sq += (p->translation() - truth).squaredNorm();
+    ++n;
+  }
+  ASSERT_GT(n, 85);
+  EXPECT_LT(std::sqrt(sum_sq / n), 1.5) << "trajectory RMSE in the robot frame (mm)";
+  // The registration fits: its residual is that of a working SLAM, and every keyframe is an
+  // inlier. (The clock offset is not observable to a few ms over 12 mm of motion; the alignment
+  // tests recover it on a longer synthetic path.)
+  EXPECT_LT(s.registration.position_rmse_mm, 1.0);
+  EXPECT_EQ(s.registration.num_inliers, s.registration.num_pairs);
+  // Map points lie near the CT surface once carried into the CT frame.
+  const PointCloud map = ReadPly(out + "/map.ply");
+  const SE3 ct_from_base = sequence_->base_from_ct.Inverse();
+  const PointIndex ct(ReadPly(*dir_ + "/data/ct_surface.ply").points);
+  std::vector<float> d;
+  for (size_t i = 0; i < map.size(); i += 10) {
+    uint32_t idx;
+    float d2;
+    ASSERT_TRUE(ct.Nearest((ct_from_base * map.points[i].cast<double>()).cast<float>(), &idx, &d2));
+    d.push_back(std::sqrt(d2));
+  }
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  EXPECT_LT(d[d.size() / 2], 1.0) << "median distance of map points to the CT surface (mm)";
+}
+
+TEST_F(PipelineTest, ThreadedAndSequentialRunsGiveTheSameMap) {
+  PipelineOptions seq = Options(testing::TempDir() + "/seq");
+  PipelineOptions thr = Options(testing::TempDir() + "/thr");
+  seq.robot_log.clear();
+  seq.handeye.clear();
+  thr.robot_log.clear();
+  thr.handeye.clear();
+  thr.threaded = true;
+  thr.queue_capacity = 2;
+  RunPipeline(seq);
+  RunPipeline(thr);
+  EXPECT_EQ(ReadTextFile(seq.out_dir + "/map.ply"), ReadTextFile(thr.out_dir + "/map.ply"));
+  EXPECT_EQ(ReadTextFile(seq.out_dir + "/trajectory.tum"),
+            ReadTextFile(thr.out_dir + "/trajectory.tum"));
+}
+
+TEST_F(PipelineTest, ARunThatFailsHalfWayLeavesNoOutput) {
+  // A copy of the dataset whose frame 20 is corrupt.
+  const std::string data = testing::TempDir() + "/broken";
+  fs::copy(*dir_ + "/data", data, fs::copy_options::recursive);
+  std::ofstream(data + "/rgb/000020.png", std::ios::trunc) << "not a png";
+  PipelineOptions o = Options(testing::TempDir() + "/out");
+  o.input = data;
+  o.camera_path = data + "/camera.yaml";
+  for (bool threaded : {false, true}) {
+    o.threaded = threaded;
+    EXPECT_THROW(RunPipeline(o), InputError);
+    EXPECT_FALSE(fs::exists(o.out_dir));
+    for (const auto& e : fs::directory_iterator(testing::TempDir())) {
+      EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+    }
+  }
+}
+
+TEST_F(PipelineTest, BadInputsAreClearErrorsBeforeAnyWork) {
+  const std::string tmp = testing::TempDir();
+  auto error_of = [&](const PipelineOptions& o) -> std::string {
+    try {
+      RunPipeline(o);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  // A robot log on a clock an hour away from the video.
+  {
+    std::ifstream in(*dir_ + "/data/robot.csv");
+    std::ofstream shifted(tmp + "/late.csv");
+    std::string line;
+    std::getline(in, line);
+    shifted << line << "\n";
+    while (std::getline(in, line)) {
+      const size_t comma = line.find(',');
+      shifted << std::stoll(line.substr(0, comma)) + 3'600'000'000'000LL << line.substr(comma)
+              << "\n";
+    }
+  }
+  PipelineOptions o = Options(tmp + "/a");
+  o.robot_log = tmp + "/late.csv";
+  EXPECT_THAT(error_of(o), HasSubstr("does not overlap the video"));
+  EXPECT_FALSE(fs::exists(o.out_dir));
+
+  // A hand-eye file that is not rigid.
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m(1, 1) = 1.5;
+  WriteTransformYaml(tmp + "/scaled.yaml", "ee_from_cam", m);
+  o = Options(tmp + "/b");
+  o.handeye = tmp + "/scaled.yaml";
+  EXPECT_THAT(error_of(o), HasSubstr("not a rigid transform"));
+
+  // A camera file for frames of another size.
+  o = Options(tmp + "/c");
+  WriteCameraCalibration(tmp + "/small.yaml", PinholeCamera(100, 100, 50, 50, 49.5, 49.5));
+  o.camera_path = tmp + "/small.yaml";
+  EXPECT_THAT(error_of(o), HasSubstr("small.yaml"));
+
+  o = Options(tmp + "/d");
+  o.robot_log.clear();
+  EXPECT_THAT(error_of(o), HasSubstr("--robot and --handeye go together"));
+}
+
+}  // namespace
+}  // namespace perseus::pipeline
