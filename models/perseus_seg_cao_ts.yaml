@@ -1,0 +1,35 @@
+# PERSEUS model card (src/perseus/models/model_card.h describes every field).
+format: perseus-model-card-1
+name: perseus_seg_cao
+description: "PERSEUS demo segmentation of the CAO phantom (simulator-trained; labels as the simulator's)"
+task: segmentation
+runtime: torchscript
+model: perseus_seg_cao.pt
+input:
+  width: 128
+  height: 128
+  layout: NCHW
+  color_order: RGB
+  scale: 0.00392156862745098
+  mean: [0.485, 0.456, 0.406]
+  std: [0.229, 0.224, 0.225]
+  resize: area
+output:
+  kind: logits
+  classes:
+    - {name: background, color: [0, 0, 0]}
+    - {name: tumour, color: [255, 60, 60]}
+  resize_back: linear
+training:
+  script: "training/train.py --task seg-cao --size 128 --channels 8,16,32,64 --minutes 22.0 --batch 16 --crop 96 --full-frac 0.35 --lr 0.003 --seed 0"
+  data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
+  train_sets: ["cao_1", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6"]
+  train_frames: 600
+  steps: 790
+  train_seconds: 1323
+  final_loss: 0.1343
+  architecture: "U-Net, channels [8, 16, 32, 64], 122474 parameters"
+evaluation:
+  test_cao_101: {"frames": 50, "iou_tumour": 0.7844}
+  test_cao_102: {"frames": 50, "iou_tumour": 0.9237}
+  protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"
