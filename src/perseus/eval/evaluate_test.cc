@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "perseus/eval/keyframe_views_io.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/io/transform_io.h"
 #include "perseus/util/check.h"
@@ -127,6 +129,45 @@ TEST(Evaluate, KnownPlacementTwoRunsSideBySide) {
   const cv::Mat png = cv::imread(runs[1].heatmap_png);
   EXPECT_EQ(png.cols, options.heatmap.width);
   EXPECT_EQ(png.rows, options.heatmap.height);
+}
+
+TEST(Evaluate, SegmentationPrecisionFromTheRunsKeyframes) {
+  Fixture f;
+  Rng rng = testing::TestRng();
+  const std::string dir = f.root + "/run";
+  WriteRun(dir, rng, 0.0, kCtFromSlam);
+  // One keyframe looking at the tube from the side (CT frame), its mask painted where the target
+  // points land, and a second one whose mask is empty: precision 1/2 overall.
+  Mat3 R;
+  R.col(0) = Vec3(0, -1, 0);
+  R.col(1) = Vec3(0, 0, -1);
+  R.col(2) = Vec3(1, 0, 0);
+  const SE3 ct_from_cam(Eigen::Quaterniond(R), Vec3(-60, 0, 20));
+  const SE3 map_from_cam = kCtFromSlam.Inverse().TransformPose(ct_from_cam);
+  const PinholeCamera cam(320, 240, 300, 300, 159.5, 119.5);
+  const PointCloud target = ReadPly(dir + "/target.ply");
+  cv::Mat mask(240, 320, CV_8U, cv::Scalar(0));
+  for (const auto& p : target.points) {
+    Vec2 px;
+    if (cam.Project(map_from_cam.Inverse() * p.cast<double>(), &px)) {
+      cv::circle(
+          mask,
+          cv::Point(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y()))),
+          2, cv::Scalar(1), -1);
+    }
+  }
+  const std::vector<KeyframeView> views = {
+      {0, map_from_cam, cam, mask, cv::Mat()},
+      {40'000'000, map_from_cam, cam, cv::Mat(240, 320, CV_8U, cv::Scalar(0)), cv::Mat()}};
+  WriteKeyframeViews(dir + "/keyframes", dir + "/masks", views, {0, 1});
+  const RunInputs in = RunInputsFromFolder("run", dir);
+  EXPECT_EQ(in.keyframes_dir, dir + "/keyframes");
+  const RunEvaluation ev = EvaluateRun(in, f.ref, EvaluateOptions());
+  ASSERT_TRUE(ev.segmentation.has_value());
+  EXPECT_DOUBLE_EQ(ev.segmentation->precision, 0.5);
+  ASSERT_EQ(ev.segmentation->per_keyframe.size(), 2u);
+  EXPECT_DOUBLE_EQ(ev.segmentation->per_keyframe[0].precision(), 1.0);
+  EXPECT_NE(FormatTable({ev}).find("50.00"), std::string::npos) << FormatTable({ev});
 }
 
 TEST(Evaluate, IcpRecoversFromARoughRegistration) {
