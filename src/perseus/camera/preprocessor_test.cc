@@ -234,6 +234,34 @@ TEST(Preprocessor, BalanceTradesBlackCornersForFieldOfView) {
   }
 }
 
+TEST(Preprocessor, ApertureCutByTheSensorEdges) {
+  // A circle larger than the sensor is tall (cut at the top and bottom, as on many 4:3
+  // endoscope sensors): the valid region is the circle within the image.
+  const FisheyeCamera cam = EndoscopeCamera();
+  PreprocessorOptions opt;
+  opt.circle = EndoscopeCircle{321.0, 239.0, 300.0};
+  opt.output_width = 384;
+  opt.output_height = 288;
+  const Preprocessor tight(cam, opt);
+  EXPECT_EQ(cv::countNonZero(tight.valid_mask()), 384 * 288);
+  // The default 70° cap keeps the whole output inside this large aperture; a wider cap shows
+  // the cut-off corners.
+  opt.balance = 1.0;
+  EXPECT_EQ(cv::countNonZero(Preprocessor(cam, opt).valid_mask()), 384 * 288);
+  opt.max_half_fov_deg = 85.0;
+  const Preprocessor full(cam, opt);
+  EXPECT_LT(cv::countNonZero(full.valid_mask()), 384 * 288);
+  for (int v = 0; v < 288; v += 7) {
+    for (int u = 0; u < 384; u += 7) {
+      if (!full.valid_mask().at<uint8_t>(v, u)) continue;
+      Vec2 p;
+      ASSERT_TRUE(full.OutputToRaw(Vec2(u, v), &p));
+      EXPECT_TRUE(p.y() >= 0 && p.y() <= 479 && p.x() >= 0 && p.x() <= 639);
+      EXPECT_LE((p - Vec2(321, 239)).norm(), 300 * (1 - opt.crop_margin) + 1e-6);
+    }
+  }
+}
+
 TEST(Preprocessor, DepthIsUnchangedAndLabelsAreNearestNeighbour) {
   const FisheyeCamera cam = EndoscopeCamera();
   PreprocessorOptions opt;
