@@ -300,6 +300,7 @@ class Slam::Impl {
     double init = 1.0;
     if (SegmentKeyframes() > 0) init = MedianOf(keyframes_.back()->inv_depth);
     kf->inv_depth.assign(n, static_cast<float>(init));
+    if (SegmentKeyframes() > 0) SplatDepth(*keyframes_.back(), pose, &kf->inv_depth);
     if (!kf->prior.empty()) {
       std::vector<float> valid;
       for (float p : kf->prior)
@@ -309,6 +310,35 @@ class Slam::Impl {
     }
     keyframes_.push_back(std::move(kf));
     return keyframes_.back().get();
+  }
+
+  // Initial inverse depth of a new keyframe at `pose`: the previous keyframe's grid points
+  // projected into it (nearest cell, closest point wins), holes filled with the median.
+  void SplatDepth(const Keyframe& prev, const SE3& pose, std::vector<float>* out) const {
+    const int n = grid_.size();
+    std::vector<float> splat(n, 0.0f);
+    ProjectionJacobians pj;
+    for (int v = 0, p = 0; v < grid_.height; ++v)
+      for (int u = 0; u < grid_.width; ++u, ++p) {
+        if (!ProjectGridPixel(grid_, prev.world_from_cam, pose, u, v, prev.inv_depth[p], 0.25, &pj))
+          continue;
+        const int x = static_cast<int>(std::lround(pj.pi.x()));
+        const int y = static_cast<int>(std::lround(pj.pi.y()));
+        if (x < 0 || y < 0 || x >= grid_.width || y >= grid_.height) continue;
+        const float r = static_cast<float>(prev.inv_depth[p] / pj.z);
+        float& dst = splat[y * grid_.width + x];
+        dst = std::max(dst, r);
+      }
+    std::vector<float> valid;
+    for (float r : splat)
+      if (r > 0) valid.push_back(r);
+    if (valid.size() < static_cast<size_t>(n / 4)) return;
+    const float fill = static_cast<float>(MedianOf(valid));
+    for (float& r : splat)
+      if (r <= 0) r = fill;
+    cv::Mat m(grid_.height, grid_.width, CV_32F, splat.data()), smooth;
+    cv::medianBlur(m, smooth, 3);
+    out->assign(smooth.ptr<float>(), smooth.ptr<float>() + n);
   }
 
   // Inverse depth prior on the grid at the normalised scale: 1/depth averaged over each cell's
@@ -432,7 +462,10 @@ class Slam::Impl {
     std::vector<Edge*> active;
     for (Edge& e : edges_) {
       if (!slot.count(e.i) || !slot.count(e.j)) continue;
-      if (!e.measured || reestimate_all || e.age < opt_.reestimate_updates) Measure(&e);
+      // Edges from the newest keyframe start from its rough initial depth and are re-measured
+      // while young; the others were predicted from a settled depth and are measured once.
+      const bool young_from_newest = e.i == seg.back()->id && e.age < opt_.reestimate_updates;
+      if (!e.measured || reestimate_all || young_from_newest) Measure(&e);
       ++e.age;
       active.push_back(&e);
     }

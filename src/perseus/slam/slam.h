@@ -47,7 +47,7 @@ struct SlamOptions {
   int warmup_updates = 8;
   int window = 25;             // keyframes optimised by the frontend
   int forced_neighbours = 2;   // edges to this many previous keyframes, always
-  int max_new_edge_pairs = 6;  // proximity edge pairs added per new keyframe (both directions)
+  int max_new_edge_pairs = 3;  // proximity edge pairs added per new keyframe (both directions)
   double proximity_distance = 16.0;  // frame distance for proximity edges (grid px)
   int suppression_radius = 1;        // no two proximity edges of a keyframe this close in index
   int updates_per_keyframe = 2;      // one update = new correspondences + ba_iterations of BA
