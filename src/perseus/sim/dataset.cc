@@ -230,10 +230,16 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
                             PhantomKindName(ph.kind));
       };
       for (int k = 0; k < 5; ++k) {
-        const double s1 = rng.Uniform(ph.explore_start_mm, ph.explore_end_mm);
-        const double s2 =
-            std::clamp(s1 + rng.Uniform(-20, 20), ph.explore_start_mm, ph.explore_end_mm);
-        const Vec3 a = wall_point(s1), b = wall_point(s2);
+        // Marks 8–30 mm apart, as a surgeon would measure them with calipers.
+        Vec3 a, b;
+        for (int tries = 0; tries < 100; ++tries) {
+          const double s1 = rng.Uniform(ph.explore_start_mm, ph.explore_end_mm);
+          const double s2 =
+              std::clamp(s1 + rng.Uniform(-25, 25), ph.explore_start_mm, ph.explore_end_mm);
+          a = wall_point(s1);
+          b = wall_point(s2);
+          if ((a - b).norm() >= 8.0 && (a - b).norm() <= 30.0) break;
+        }
         char line[256];
         std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", k + 1, a.x(),
                       a.y(), a.z(), b.x(), b.y(), b.z(), (a - b).norm());
@@ -277,8 +283,10 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
       const double t_s = seq.frame_t_ns[i] * 1e-9;
       std::vector<SE3> shutter;
       if (seq.render.motion_blur_samples > 1) {
-        for (int k = 1; k < seq.render.motion_blur_samples; ++k) {
-          const double u = 2.0 * k / (seq.render.motion_blur_samples - 1) - 1.0;  // (-1, 1]
+        // Extra poses spread evenly over the shutter, either side of the frame's own pose.
+        const int m = seq.render.motion_blur_samples - 1;
+        for (int k = 0; k < m; ++k) {
+          const double u = m == 1 ? 1.0 : -1.0 + 2.0 * k / (m - 1);
           shutter.push_back(seq.path.At(t_s + u * half_shutter));
         }
       }

@@ -43,6 +43,12 @@ TEST(Dataset, WritesEveryGroundTruthFile) {
     EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
   }
   EXPECT_EQ(ReadTum(dir + "/poses_gt.tum").size(), 8u);
+  const Trajectory robot = ReadRobotLog(dir + "/robot.csv");
+  EXPECT_GT(robot.size(), 20u);
+  EXPECT_NEAR(ReadRigidTransformYaml(dir + "/handeye_gt.yaml", "ee_from_cam").translation().norm(),
+              150.0, 8.0);
+  const std::string fid = ReadTextFile(dir + "/fiducials.csv");
+  EXPECT_EQ(std::count(fid.begin(), fid.end(), '\n'), 6);  // header + five pairs
   const CameraCalibration cal = ReadCameraCalibration(dir + "/camera.yaml");
   EXPECT_EQ(cal.camera->name(), "fisheye");
   EXPECT_EQ(cal.camera->width(), 160);

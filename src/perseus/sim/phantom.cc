@@ -438,7 +438,7 @@ Phantom BuildCao(const PhantomOptions& options) {
   BuildLumenMesh(spec, &ph);
   SurfaceIndex index(ph.vertices, ph.triangles);
   BuildPath(spec, index, 3.0, L - 3.0, 0.8 * R0, &ph);
-  ph.explore_start_mm = std::max(4.0, tumour_z - 40.0);
+  ph.explore_start_mm = std::max(4.0, tumour_z - 32.0);
   ph.explore_end_mm = std::min(ph.path_length_mm() - 8.0, tumour_z + 1.5 * tumour_sz + 8.0);
   ph.parameters = {{"inner_radius_mm", R0},           {"length_mm", L},
                    {"ellipticity", ellipticity},      {"posterior_flattening", 1 - flat},
