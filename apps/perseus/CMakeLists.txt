@@ -3,6 +3,8 @@ configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in ${PROJECT_BINARY_DIR}/sr
 # Every subcommand lives in its own <name>_command.cc.
 file(GLOB PERSEUS_COMMAND_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_command.cc)
 add_executable(perseus main.cc ${PERSEUS_COMMAND_SRCS})
+target_compile_definitions(perseus PRIVATE
+  PERSEUS_DEFAULT_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 target_include_directories(perseus PRIVATE ${PROJECT_BINARY_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 get_property(PERSEUS_MODULE_TARGETS GLOBAL PROPERTY PERSEUS_MODULE_TARGETS)
 target_link_libraries(perseus PRIVATE ${PERSEUS_MODULE_TARGETS} CLI11::CLI11)

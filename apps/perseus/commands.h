@@ -14,6 +14,8 @@ void AddEvalCommand(CLI::App& app);
 void AddInferCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
 void AddUndistortCommand(CLI::App& app);
+void AddDemoCommand(CLI::App& app);
+void AddBenchCommand(CLI::App& app);
 // New subcommands: declare here, define in <name>_command.cc, call in main.cc.
 
 }  // namespace perseus::cli

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
 
   // One line per subcommand (declared in commands.h).
   perseus::cli::AddCameraCommand(app);
+  perseus::cli::AddDemoCommand(app);
+  perseus::cli::AddBenchCommand(app);
   perseus::cli::AddRunCommand(app);
   perseus::cli::AddHandEyeCommand(app);
   perseus::cli::AddSimulateCommand(app);

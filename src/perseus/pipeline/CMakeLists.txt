@@ -1,7 +1,7 @@
 perseus_module(NAME pipeline
-  SRCS pipeline.cc
-  DEPS perseus::slam perseus::mapping perseus::registration perseus::eval perseus::models
+  SRCS pipeline.cc fiducials.cc benchmark.cc
+  DEPS perseus::slam perseus::mapping perseus::registration perseus::eval perseus::models perseus::sim
        perseus::io perseus::camera
-  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_imgproc)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json yaml-cpp opencv_imgproc opencv_imgcodecs)
 
 perseus_test(NAME pipeline SRCS pipeline_test.cc DEPS perseus::pipeline perseus::sim TIMEOUT 600)

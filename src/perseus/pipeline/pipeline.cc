@@ -12,10 +12,12 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "perseus/camera/calibration_io.h"
 #include "perseus/eval/keyframe_views_io.h"
+#include "perseus/io/dataset.h"
 #include "perseus/io/robot_log_io.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/io/transform_io.h"
@@ -441,6 +443,23 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       indices.push_back(kfs[k].frame_index);
     }
     eval::WriteKeyframeViews(staging + "/keyframes", staging + "/masks", views, indices);
+  }
+  if (!options.gt_masks.empty()) {
+    const std::string dir = staging + "/gt_masks";
+    EnsureWritableDirectory(dir);
+    const std::vector<std::string> files = ListImages(options.gt_masks);
+    for (const auto& kf : kfs) {
+      PERSEUS_CHECK(kf.frame_index < static_cast<int>(files.size()),
+                    "run: {} has no ground-truth mask for frame {}", options.gt_masks,
+                    kf.frame_index);
+      const cv::Mat raw = cv::imread(files[kf.frame_index], cv::IMREAD_UNCHANGED);
+      PERSEUS_CHECK(!raw.empty() && raw.type() == CV_8U, "run: {} is not an 8-bit label map",
+                    files[kf.frame_index]);
+      const std::string path = fmt::format("{}/{:06d}.png", dir, kf.frame_index);
+      WriteFileAtomically(path, [&](const std::string& tmp) {
+        PERSEUS_CHECK(cv::imwrite(tmp, pre.ProcessLabels(raw)), "run: cannot write {}", path);
+      });
+    }
   }
   WriteTimingCsv(staging + "/timing.csv", timing_rows);
 

@@ -57,6 +57,9 @@ struct PipelineOptions {
   std::string robot_log;
   std::string handeye;
   std::string out_dir;
+  // Optional ground-truth label maps in the raw geometry (e.g. a simulated dataset's mask/):
+  // the keyframes' maps are written rectified to gt_masks/ for evaluation.
+  std::string gt_masks;
 
   FrameSourceOptions source;
   PreprocessorOptions preprocess;

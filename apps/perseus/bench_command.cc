@@ -1,0 +1,139 @@
+// perseus demo — render a phantom, run the whole pipeline on it (RGB-D, demo models, simulated
+//                robot), evaluate against its CT and print Table 1, with no input from the user.
+// perseus bench — the same over the benchmark sequences, in RGB and RGB-D mode.
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "commands.h"
+#include "perseus/pipeline/benchmark.h"
+#include "perseus/util/check.h"
+#include "perseus/util/file_util.h"
+
+namespace perseus::cli {
+namespace {
+
+std::string DefaultModelsDir() {
+  if (const char* env = std::getenv("PERSEUS_MODELS")) return env;
+  return PERSEUS_DEFAULT_MODELS_DIR;
+}
+
+std::vector<pipeline::SlamMode> ParseModes(const std::string& text) {
+  std::vector<pipeline::SlamMode> modes;
+  std::stringstream ss(text);
+  for (std::string m; std::getline(ss, m, ',');) {
+    if (m == "rgb") {
+      modes.push_back(pipeline::SlamMode::kRgb);
+    } else if (m == "rgbd") {
+      modes.push_back(pipeline::SlamMode::kRgbd);
+    } else {
+      PERSEUS_THROW_INPUT("--modes: expected rgb and/or rgbd, found '{}'", m);
+    }
+  }
+  return modes;
+}
+
+struct BenchArgs {
+  std::string out = "out/bench";
+  std::string data;
+  std::string models = DefaultModelsDir();
+  std::string sequences;  // comma-separated names; empty = all
+  std::string modes = "rgb,rgbd";
+  std::string difficulty = "real";
+  int frames = 0;
+  bool threaded = true;
+};
+
+void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
+  const std::string tables = pipeline::FormatBenchTables(runs);
+  std::printf("\n%s\n", tables.c_str());
+  WriteTextFileAtomically(out + "/table.md", tables);
+  WriteTextFileAtomically(out + "/bench.json", pipeline::FormatBenchJson(runs));
+  std::printf("tables in %s/table.md, every number in %s/bench.json\n", out.c_str(), out.c_str());
+}
+
+pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
+  pipeline::BenchOptions o;
+  o.out_dir = a.out;
+  o.data_dir = a.data.empty() ? a.out + "/data" : a.data;
+  o.models_dir = a.models;
+  o.difficulty = sim::ParseDifficulty(a.difficulty);
+  o.frames_override = a.frames;
+  o.modes = ParseModes(a.modes);
+  o.pipeline.threaded = a.threaded;
+  return o;
+}
+
+}  // namespace
+
+void AddBenchCommand(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Benchmark: simulated phantoms, RGB and RGB-D runs, Table 1 and registration");
+  cmd->add_option("--out", a->out, "Output folder (runs, table.md, bench.json)")
+      ->capture_default_str();
+  cmd->add_option("--data", a->data, "Folder for the rendered sequences (default OUT/data)");
+  cmd->add_option("--models", a->models, "Folder of the demo model cards")->capture_default_str();
+  cmd->add_option("--sequences", a->sequences,
+                  "Comma-separated subset (cao-1,cao-2,cao-3,bph-1,bph-2,bph-sub)");
+  cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
+  cmd->add_option("--difficulty", a->difficulty, "Rendering: easy, real or hard")
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Override every sequence's length (quick runs)");
+  cmd->callback([a] {
+    pipeline::BenchOptions o = CommonOptions(*a);
+    if (!a->sequences.empty()) {
+      std::vector<pipeline::BenchSequence> chosen;
+      std::stringstream ss(a->sequences);
+      for (std::string name; std::getline(ss, name, ',');) {
+        bool found = false;
+        for (const auto& s : pipeline::DefaultBenchSequences()) {
+          if (s.name == name) {
+            chosen.push_back(s);
+            found = true;
+          }
+        }
+        PERSEUS_CHECK(found, "--sequences: unknown sequence '{}'", name);
+      }
+      o.sequences = chosen;
+    }
+    EnsureWritableDirectory(o.out_dir);
+    PrintAndWrite(pipeline::RunBench(o), o.out_dir);
+  });
+}
+
+void AddDemoCommand(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  a->out = "out/demo";
+  a->modes = "rgbd";
+  a->frames = 300;
+  auto phantom = std::make_shared<std::string>("cao");
+  CLI::App* cmd = app.add_subcommand(
+      "demo", "Render a phantom, run the full pipeline on it, evaluate against its CT");
+  cmd->add_option("--phantom", *phantom, "cao or bph")->capture_default_str();
+  cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--models", a->models, "Folder of the demo model cards")->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames to render (30 fps)")->capture_default_str();
+  cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
+  cmd->callback([a, phantom] {
+    pipeline::BenchOptions o = CommonOptions(*a);
+    const sim::PhantomKind kind = sim::ParsePhantomKind(*phantom);
+    o.sequences = {{"demo-" + *phantom, kind, kind == sim::PhantomKind::kCao ? 9101u : 9111u,
+                    a->frames, false}};
+    o.progress = ProgressOptions{};
+    o.pipeline.progress = ProgressOptions{};
+    EnsureWritableDirectory(o.out_dir);
+    const auto runs = pipeline::RunBench(o);
+    for (const auto& r : runs) {
+      if (r.ok) std::printf("\n%s", pipeline::FormatRunSummary(r.summary).c_str());
+    }
+    PrintAndWrite(runs, o.out_dir);
+    for (const auto& r : runs) {
+      PERSEUS_CHECK(r.ok, "demo: the {} run failed: {}", r.sequence.name, r.error);
+    }
+  });
+}
+
+}  // namespace perseus::cli

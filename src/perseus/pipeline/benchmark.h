@@ -1,0 +1,67 @@
+// The benchmark and the demo (DESIGN §10, issue 8): simulated phantoms with complete ground truth,
+// the full pipeline in RGB and RGB-D mode with the shipped demo models and the simulated robot
+// log, scored by `eval` against the phantom's CT, printed in the layout of the method's Table 1
+// plus a registration table.
+//
+// The benchmark definition (sequences, seeds, lengths) is DefaultBenchSequences(): three CAO and
+// two BPH phantoms and one submerged BPH phantom of 600 frames at 30 fps, fixed seeds that the
+// demo models were not trained on.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "perseus/eval/evaluate.h"
+#include "perseus/pipeline/fiducials.h"
+#include "perseus/pipeline/pipeline.h"
+#include "perseus/sim/dataset.h"
+
+namespace perseus::pipeline {
+
+struct BenchSequence {
+  std::string name;  // "cao-1", ...
+  sim::PhantomKind phantom = sim::PhantomKind::kCao;
+  uint64_t seed = 0;
+  int frames = 600;
+  bool submerged = false;
+};
+
+std::vector<BenchSequence> DefaultBenchSequences();
+
+struct BenchOptions {
+  std::vector<BenchSequence> sequences = DefaultBenchSequences();
+  std::vector<SlamMode> modes = {SlamMode::kRgb, SlamMode::kRgbd};
+  std::string data_dir;    // rendered datasets (reused when present and complete)
+  std::string out_dir;     // runs, evaluations, tables
+  std::string models_dir;  // the demo models: perseus_seg_cao.yaml, perseus_seg_bph.yaml,
+                           // perseus_depth.yaml
+  int width = 640, height = 480;
+  sim::Difficulty difficulty = sim::Difficulty::kReal;
+  int frames_override = 0;   // > 0: every sequence this long (quick runs)
+  PipelineOptions pipeline;  // input/camera/models/robot/out are filled per run
+  ProgressOptions progress;
+  bool Check() const;
+};
+
+struct BenchRun {
+  BenchSequence sequence;
+  SlamMode mode = SlamMode::kRgb;
+  std::string run_dir;
+  bool ok = false;
+  std::string error;  // when !ok
+  RunSummary summary;
+  std::optional<eval::RunEvaluation> evaluation;
+  std::optional<FiducialScale> fiducials;
+  double handeye_error_mm = 0, handeye_error_deg = 0;
+};
+
+// Renders (or reuses) each sequence, runs each mode, evaluates. A run that fails is recorded
+// with its error and the others go on.
+std::vector<BenchRun> RunBench(const BenchOptions& options);
+
+// Table 1 (rows: metrics; columns: sequence × mode) and the registration table.
+std::string FormatBenchTables(const std::vector<BenchRun>& runs);
+std::string FormatBenchJson(const std::vector<BenchRun>& runs);
+
+}  // namespace perseus::pipeline

@@ -1,0 +1,50 @@
+// Scale accuracy against fiducials (DESIGN §8): pairs of marks on the tissue whose true distance
+// is known (cauterised marks measured with calipers; the simulator's fiducials.csv gives them
+// in the CT frame with their distances).
+//
+// Each mark is located in the reconstruction the way a user would: where it appears in a
+// keyframe image, the reconstructed depth of that pixel is back-projected with the keyframe's
+// estimated pose. The ground-truth pose is used only to know at which pixel the mark appears
+// (a user clicks it); the 3D position, and so the measured distance, is the system's own. A mark
+// seen in several keyframes is averaged. The ratio estimated / true distance is the scale
+// accuracy (100% = exact).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "perseus/geometry/trajectory.h"
+
+namespace perseus::pipeline {
+
+struct Fiducial {
+  int id = 0;
+  Vec3 a_ct, b_ct;  // the two marks, CT frame (mm)
+  double distance_mm = 0;
+};
+
+// Reads fiducials.csv (header id,x1_mm,y1_mm,z1_mm,x2_mm,y2_mm,z2_mm,distance_mm); throws
+// InputError naming the file and line.
+std::vector<Fiducial> ReadFiducials(const std::string& path);
+
+struct FiducialPair {
+  int id = 0;
+  double true_mm = 0;
+  double estimated_mm = 0;  // 0 when a mark was not seen
+  int views_a = 0, views_b = 0;
+};
+
+struct FiducialScale {
+  std::vector<FiducialPair> pairs;
+  int measured = 0;       // pairs with both marks seen
+  double mean_ratio = 0;  // mean of estimated / true over measured pairs
+  double mean_abs_error_pct = 0;
+};
+
+// `run_dir` is a pipeline output folder (keyframes/ with depths), `ct_from_cam` the ground-truth
+// camera trajectory (poses_gt.tum).
+FiducialScale MeasureFiducialScale(const std::string& run_dir,
+                                   const std::vector<Fiducial>& fiducials,
+                                   const Trajectory& ct_from_cam);
+
+}  // namespace perseus::pipeline
