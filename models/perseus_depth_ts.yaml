@@ -22,19 +22,19 @@ output:
   max_depth_mm: 500.0
   resize_back: linear
 training:
-  script: "training/train.py --task depth --size 128 --channels 8,16,32,64 --minutes 21.0 --batch 16 --crop 96 --full-frac 0.35 --lr 0.003 --seed 0"
+  script: "training/train.py --task depth --size 128 --channels 8,16,32,64 --minutes 15.0 --batch 16 --crop 96 --full-frac 0.5 --lr 0.002 --seed 0 --init perseus_depth.pt (continued)"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
   train_sets: ["bph_1", "bph_3", "bph_5", "bph_6", "cao_1", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6"]
   train_frames: 1000
-  steps: 357
-  train_seconds: 1261
-  final_loss: 0.3787
+  steps: 258
+  train_seconds: 900
+  final_loss: 0.301
   architecture: "U-Net, channels [8, 16, 32, 64], 122465 parameters"
 evaluation:
-  test_bph_101: {"frames": 50, "abs_rel": 0.2765, "delta_1.25": 0.5313}
-  test_bph_102: {"frames": 50, "abs_rel": 0.2115, "delta_1.25": 0.6544}
-  test_bph_sub_103: {"frames": 50, "abs_rel": 0.293, "delta_1.25": 0.2669}
-  test_bph_sub_106: {"frames": 50, "abs_rel": 0.3876, "delta_1.25": 0.2026}
-  test_cao_101: {"frames": 50, "abs_rel": 0.1871, "delta_1.25": 0.7618}
-  test_cao_102: {"frames": 50, "abs_rel": 0.1478, "delta_1.25": 0.8195}
+  test_bph_101: {"frames": 50, "abs_rel": 0.1861, "delta_1.25": 0.6819}
+  test_bph_102: {"frames": 50, "abs_rel": 0.1834, "delta_1.25": 0.6663}
+  test_bph_sub_103: {"frames": 50, "abs_rel": 0.3486, "delta_1.25": 0.1411}
+  test_bph_sub_106: {"frames": 50, "abs_rel": 0.4238, "delta_1.25": 0.14}
+  test_cao_101: {"frames": 50, "abs_rel": 0.1322, "delta_1.25": 0.8512}
+  test_cao_102: {"frames": 50, "abs_rel": 0.1585, "delta_1.25": 0.7946}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask, ground truth depth in (0.5, 200) mm"

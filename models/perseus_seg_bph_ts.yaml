@@ -23,17 +23,17 @@ output:
     - {name: median_lobe, color: [200, 60, 255]}
   resize_back: linear
 training:
-  script: "training/train.py --task seg-bph --size 128 --channels 8,16,32,64 --minutes 21.0 --batch 16 --crop 96 --full-frac 0.35 --lr 0.003 --seed 0"
+  script: "training/train.py --task seg-bph --size 128 --channels 8,16,32,64 --minutes 15.0 --batch 16 --crop 96 --full-frac 0.5 --lr 0.0015 --seed 0 --init perseus_seg_bph.pt (continued)"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
   train_sets: ["bph_1", "bph_3", "bph_5", "bph_6"]
   train_frames: 400
-  steps: 334
-  train_seconds: 1265
-  final_loss: 0.334
+  steps: 221
+  train_seconds: 902
+  final_loss: 0.2686
   architecture: "U-Net, channels [8, 16, 32, 64], 122492 parameters"
 evaluation:
-  test_bph_101: {"frames": 50, "iou_left_lobe": 0.9382, "iou_right_lobe": 0.924, "iou_median_lobe": 0.777}
-  test_bph_102: {"frames": 50, "iou_left_lobe": 0.8227, "iou_right_lobe": 0.8863, "iou_median_lobe": 0.6843}
-  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.885, "iou_right_lobe": 0.9518, "iou_median_lobe": 0.5396}
-  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.8422, "iou_right_lobe": 0.7808, "iou_median_lobe": 0.632}
+  test_bph_101: {"frames": 50, "iou_left_lobe": 0.9415, "iou_right_lobe": 0.9398, "iou_median_lobe": 0.7998}
+  test_bph_102: {"frames": 50, "iou_left_lobe": 0.8445, "iou_right_lobe": 0.9007, "iou_median_lobe": 0.7083}
+  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.8892, "iou_right_lobe": 0.9606, "iou_median_lobe": 0.5949}
+  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.8511, "iou_right_lobe": 0.7914, "iou_median_lobe": 0.6325}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"
