@@ -69,8 +69,10 @@ void Run(const EvalArgs& a) {
     file = a.align.substr(colon + 1);
     PERSEUS_CHECK(!file.empty(), "--align: expected {}:FILE, found '{}'", mode, a.align);
   }
-  PERSEUS_CHECK(mode == "none" || mode == "icp" || mode == "known" || mode == "auto",
-                "--align: expected known[:FILE], icp[:FILE], none or auto, found '{}'", a.align);
+  PERSEUS_CHECK(
+      mode == "none" || mode == "icp" || mode == "known" || mode == "auto" || mode == "trajectory",
+      "--align: expected known[:FILE], icp[:FILE], trajectory, none or auto, found '{}'", a.align);
+  PERSEUS_CHECK(mode != "trajectory" || file.empty(), "--align trajectory takes no file");
   if (!file.empty()) {
     for (auto& r : runs) r.registration_path = file;
   }
@@ -85,6 +87,8 @@ void Run(const EvalArgs& a) {
       o.placement = eval::Placement::kIcp;
     } else if (mode == "known") {
       o.placement = eval::Placement::kKnown;
+    } else if (mode == "trajectory") {
+      o.placement = eval::Placement::kTrajectory;
     } else {
       // auto: a registration into the CT (ct_from_slam / ct_from_map) places the map; the
       // pipeline's base_from_slam does not: its map.ply is already in the robot base frame.
@@ -161,7 +165,9 @@ void AddEvalCommand(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--align", a->align,
                   "Placement in the CT frame: known[:FILE] (registration similarity), icp[:FILE] "
-                  "(ICP with scale from FILE or the run's registration, else identity), none, or "
+                  "(ICP with scale from FILE, the run's registration, or the trajectory alignment "
+                  "to --gt, else identity), trajectory (Sim3 of the trajectory onto --gt, which "
+                  "must be in the CT frame), none, or "
                   "auto (known if the run's registration.yaml has ct_from_slam or ct_from_map)")
       ->capture_default_str();
   cmd->add_option("--registration-field", a->options.registration_field,

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include <fmt/format.h>
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include "perseus/eval/keyframe_views_io.h"
@@ -80,8 +81,31 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
   }
 
   // Placement in the CT frame.
+  auto trajectory_alignment = [&]() {
+    PERSEUS_CHECK(!run.trajectory_path.empty() && ref.gt_trajectory,
+                  "{}: placement by trajectory needs the run's trajectory and a ground-truth "
+                  "trajectory (--gt) in the CT frame",
+                  label);
+    const Trajectory est = ReadTum(run.trajectory_path);
+    // Positions along a nearly straight line leave the rotation about it undetermined.
+    Eigen::MatrixXd P(3, est.size());
+    for (size_t i = 0; i < est.size(); ++i) P.col(i) = est.poses()[i].pose.translation();
+    P.colwise() -= P.rowwise().mean();
+    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(P).singularValues();
+    if (sv[0] <= 0 || sv[1] < 0.02 * sv[0]) {
+      warn(fmt::format(
+          "the trajectory is nearly a straight line (spread ratio {:.3g}): its alignment leaves "
+          "the rotation about it undetermined; refine with --align icp",
+          sv[0] > 0 ? sv[1] / sv[0] : 0.0));
+    }
+    return ComputeTrajectoryMetrics(est, *ref.gt_trajectory, options.trajectory).gt_from_est;
+  };
   Sim3 ct_from_map;
   switch (options.placement) {
+    case Placement::kTrajectory:
+      ct_from_map = trajectory_alignment();
+      ev.placement = "trajectory alignment (Umeyama) to the ground truth";
+      break;
     case Placement::kNone:
       ev.placement = "none";
       break;
@@ -94,9 +118,14 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
       break;
     case Placement::kIcp: {
       Sim3 initial;
+      std::string from = "identity";
       if (!run.registration_path.empty()) {
         initial = ReadSimilarityYaml(run.registration_path, options.registration_field,
                                      options.invert_registration);
+        from = run.registration_path;
+      } else if (!run.trajectory_path.empty() && ref.gt_trajectory) {
+        initial = trajectory_alignment();
+        from = "the trajectory alignment";
       }
       const std::string before =
           CheckScalesAgree(TransformCloud(initial, map_raw), "initially placed map", ref.ct, "CT",
@@ -105,8 +134,7 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
       const IcpResult icp = AlignIcp(map_raw, ref.ct, initial, options.icp);
       ev.icp = icp;
       ct_from_map = icp.target_from_source;
-      ev.placement = run.registration_path.empty() ? "icp (from identity)"
-                                                   : "icp (from " + run.registration_path + ")";
+      ev.placement = "icp (from " + from + ")";
       if (!icp.IsUsable()) {
         warn(fmt::format(
             "ICP failed: only {:.1f}% of the points found a CT point within {} mm; the metrics "

@@ -20,7 +20,11 @@ namespace perseus::eval {
 enum class Placement {
   kNone,   // the map is already in the CT frame
   kKnown,  // a similarity read from a registration YAML (placement.h)
-  kIcp,    // ICP with scale, from the known similarity if given, else from identity
+  kIcp,    // ICP with scale, from the known similarity if given, else from the trajectory
+           // alignment if a trajectory and ground truth are given, else from identity
+  // Umeyama alignment of the run's trajectory to the ground truth (which must then be in the CT
+  // frame, as the simulator's poses_gt.tum = ct_from_cam is): map and trajectory share a frame.
+  kTrajectory,
 };
 
 // The files of one run; empty strings are absent inputs.

@@ -58,8 +58,10 @@ void WriteRun(const std::string& dir, Rng& rng, double offset, const Sim3& regis
                      {{"rmse", 0.1}});
   Trajectory traj;
   for (int i = 0; i < 30; ++i) {
-    traj.Append(i * 40'000'000LL, slam_from_ct.TransformPose(SE3(Eigen::Quaterniond::Identity(),
-                                                                 Vec3(0, 0.1 * i, 1.0 * i))));
+    traj.Append(i * 40'000'000LL,
+                slam_from_ct.TransformPose(
+                    SE3(Eigen::Quaterniond::Identity(),
+                        Vec3(3 * std::sin(0.3 * i), 3 * std::cos(0.3 * i), 1.0 * i))));
   }
   WriteTum(dir + "/trajectory.tum", traj);
   WriteTextFileAtomically(dir + "/timing.csv",
@@ -75,7 +77,8 @@ struct Fixture {
     ref.ct_target = Target(ref.ct);
     Trajectory gt;
     for (int i = 0; i < 30; ++i)
-      gt.Append(i * 40'000'000LL, SE3(Eigen::Quaterniond::Identity(), Vec3(0, 0.1 * i, 1.0 * i)));
+      gt.Append(i * 40'000'000LL, SE3(Eigen::Quaterniond::Identity(),
+                                      Vec3(3 * std::sin(0.3 * i), 3 * std::cos(0.3 * i), 1.0 * i)));
     ref.gt_trajectory = gt;
   }
 };
@@ -189,6 +192,18 @@ TEST(Evaluate, IcpRecoversFromARoughRegistration) {
   EXPECT_GT(known.map->median_mm, 0.5);
   EXPECT_LT(icp.map->median_mm, 0.1);
   EXPECT_NEAR(icp.ct_from_map.scale(), 40.0, 0.04);
+
+  // Without a registration: placed by the trajectory (exact here), and ICP from there.
+  RunInputs no_reg = RunInputsFromFolder("run", f.root + "/run");
+  no_reg.registration_path.clear();
+  options.placement = Placement::kTrajectory;
+  const RunEvaluation by_traj = EvaluateRun(no_reg, f.ref, options);
+  EXPECT_NEAR(by_traj.ct_from_map.scale(), 40.0, 1e-6);
+  EXPECT_LT(by_traj.map->median_mm, 0.1);
+  options.placement = Placement::kIcp;
+  const RunEvaluation icp_traj = EvaluateRun(no_reg, f.ref, options);
+  EXPECT_EQ(icp_traj.placement, "icp (from the trajectory alignment)");
+  EXPECT_LT(icp_traj.map->median_mm, 0.1);
 }
 
 TEST(Evaluate, BadInputsAreClearErrors) {
