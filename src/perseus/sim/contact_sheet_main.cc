@@ -62,8 +62,9 @@ int main(int argc, char** argv) {
     bool submerged;
     double s_frac, yaw, pitch;
   };
+  // s_frac < 0: that many mm before the CAO tumour.
   const std::vector<Shot> shots = {
-      {sim::PhantomKind::kCao, false, 0.55, 0, 0}, {sim::PhantomKind::kCao, false, 0.8, 10, -5},
+      {sim::PhantomKind::kCao, false, -16, 0, 0},  {sim::PhantomKind::kCao, false, -9, 12, -8},
       {sim::PhantomKind::kBph, false, 0.3, 0, 0},  {sim::PhantomKind::kBph, false, 0.62, 0, 5},
       {sim::PhantomKind::kBph, true, 0.62, -5, 0}, {sim::PhantomKind::kBph, true, 0.95, 35, 10}};
   std::vector<cv::Mat> rows;
@@ -75,7 +76,10 @@ int main(int argc, char** argv) {
     sim::RenderOptions ro = sim::RenderOptionsForDifficulty(diff);
     ro.submerged = shot.submerged;
     const sim::Renderer renderer(ph, cam, ro);
-    const double s = ph.explore_start_mm + shot.s_frac * (ph.explore_end_mm - ph.explore_start_mm);
+    const double s =
+        shot.s_frac < 0
+            ? ph.parameters.at("tumour_z_mm") - ph.path.front().position.z() + shot.s_frac
+            : ph.explore_start_mm + shot.s_frac * (ph.explore_end_mm - ph.explore_start_mm);
     const sim::RenderedFrame f = renderer.Render(PoseOnPath(ph, s, shot.yaw, shot.pitch), 1, 0.0);
     if (argc > 5) {
       cv::imwrite(std::string(argv[5]) + "/frame" + std::to_string(rows.size()) + ".png", f.image);

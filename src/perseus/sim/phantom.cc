@@ -420,14 +420,14 @@ Phantom BuildCao(const PhantomOptions& options) {
   spec.shade = [=](const Vec3& p, const SurfacePoint& sp, Eigen::Vector3f* albedo,
                    Eigen::Vector3f* base, float* wet) {
     const Eigen::Vector3f mucosa(0.80f, 0.27f, 0.17f), ring(0.84f, 0.38f, 0.27f),
-        membranous(0.78f, 0.24f, 0.16f), tumour(0.70f, 0.20f, 0.16f), necrosis(0.80f, 0.48f, 0.36f);
+        membranous(0.78f, 0.24f, 0.16f), tumour(0.66f, 0.17f, 0.13f), necrosis(0.78f, 0.42f, 0.32f);
     Eigen::Vector3f b = Mix(Mix(mucosa, membranous, sp.membranous), ring, 0.6 * sp.ring);
     if (sp.label == 1) b = tumour;
     Eigen::Vector3f a;
     if (sp.label == 1) {
       a = Mucosa(noise, p * 1.4, tumour, 0.9, 2.5);
       const double patch = SmoothStep(0.25, 0.6, lump.Fbm(p / 2.0 + Vec3(9, 9, 9), 3));
-      a = Mix(a, necrosis, 0.7 * patch);
+      a = Mix(a, necrosis, 0.45 * patch);
     } else {
       a = Mucosa(noise, p, b, 0.55, 4.0);
     }
@@ -464,7 +464,7 @@ Phantom BuildBph(const PhantomOptions& options) {
   const double neck_r = rng.Uniform(4.5, 6.0);
   const double median_h = rng.Uniform(4.0, 6.5);
   const double median_st = rng.Uniform(3.5, 5.0);
-  const double median_sw = rng.Uniform(5.0, 7.0);
+  const double median_sw = rng.Uniform(3.5, 5.0);
   const double median_t_off = rng.Uniform(0.5, 2.5);
   const double median_phi = -M_PI / 2 + rng.Uniform(-0.2, 0.2);
   const double lobe_bulge = rng.Uniform(1.5, 2.5);  // intravesical part of the lateral lobes
@@ -545,7 +545,7 @@ Phantom BuildBph(const PhantomOptions& options) {
     inward += median + lateral;
     sp.offset = inward * n_in;
     const bool prostatic = row.z > apex && row.t < t_neck + 5.0;
-    if (median > 0.4) {
+    if (median > std::max(0.4, 0.25 * median_h)) {
       sp.label = 3;
     } else if (prostatic && std::cos(phi) > 0.3) {
       sp.label = 1;
