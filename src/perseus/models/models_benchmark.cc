@@ -1,5 +1,7 @@
-// Inference time per frame for each model and runtime: the committed demo models (models/) and
-// the test fixtures. Run: perseus_benchmarks --benchmark_filter=Models
+// Inference time per frame (a 384x384 preprocessed frame in, maps at 384x384 out: resize, model,
+// softmax / depth conversion, resize back) for each model and runtime, with 1 and 2 threads: the
+// committed demo models (models/) and the test fixtures.
+// Run: perseus_benchmarks --benchmark_filter='BM_Segment|BM_Depth'
 #include <filesystem>
 
 #include <benchmark/benchmark.h>
@@ -32,12 +34,15 @@ void BM_Segment(benchmark::State& state, const std::string& card) {
     return state.SkipWithError("built without LibTorch");
   }
   ModelOptions options;
-  options.num_threads = 2;
+  options.num_threads = static_cast<int>(state.range(0));
   const auto seg = CreateSegmenter(c, options);
   const cv::Mat frame = Frame();
+  // LibTorch's profiling executor optimises the graph during the first runs.
+  for (int i = 0; i < 5; ++i) seg->Segment(frame);
   for (auto _ : state) benchmark::DoNotOptimize(seg->Segment(frame).labels.data);
   state.SetLabel(c.name + " " + ToString(c.runtime) + " " + std::to_string(c.input_width) + "x" +
-                 std::to_string(c.input_height));
+                 std::to_string(c.input_height) + ", " + std::to_string(state.range(0)) +
+                 " threads, 384x384 frame");
 }
 
 void BM_Depth(benchmark::State& state, const std::string& card) {
@@ -48,28 +53,47 @@ void BM_Depth(benchmark::State& state, const std::string& card) {
     return state.SkipWithError("built without LibTorch");
   }
   ModelOptions options;
-  options.num_threads = 2;
+  options.num_threads = static_cast<int>(state.range(0));
   const auto est = CreateDepthEstimator(c, options);
   const cv::Mat frame = Frame();
+  for (int i = 0; i < 5; ++i) est->Estimate(frame);
   for (auto _ : state) benchmark::DoNotOptimize(est->Estimate(frame).depth_mm.data);
   state.SetLabel(c.name + " " + ToString(c.runtime) + " " + std::to_string(c.input_width) + "x" +
-                 std::to_string(c.input_height));
+                 std::to_string(c.input_height) + ", " + std::to_string(state.range(0)) +
+                 " threads, 384x384 frame");
 }
 
 BENCHMARK_CAPTURE(BM_Segment, cao_onnx, "models/perseus_seg_cao.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, cao_torchscript, "models/perseus_seg_cao_ts.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, bph_onnx, "models/perseus_seg_bph.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, bph_torchscript, "models/perseus_seg_bph_ts.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Depth, onnx, "models/perseus_depth.yaml")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Depth, onnx, "models/perseus_depth.yaml")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Depth, torchscript, "models/perseus_depth_ts.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, fixture_onnx, "src/perseus/models/testdata/tiny_seg.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Segment, fixture_torchscript, "src/perseus/models/testdata/tiny_seg_ts.yaml")
+    ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
