@@ -120,6 +120,27 @@ TEST(Dataset, SameSeedGivesByteIdenticalFiles) {
   EXPECT_GT(files, 15);
 }
 
+TEST(Dataset, Png16DepthAndMotionBlurKeepTheGroundTruth) {
+  const std::string a = testing::TempDir() + "/tiff", b = testing::TempDir() + "/png16";
+  SimulatorOptions o = SmallOptions();
+  o.frames = 2;
+  o.calib_images = 0;
+  WriteDataset(o, a);
+  o.depth_png16 = true;
+  o.motion_blur = true;
+  WriteDataset(o, b);
+  const cv::Mat d32 = cv::imread(a + "/depth/000001.tiff", cv::IMREAD_UNCHANGED);
+  const cv::Mat d16 = cv::imread(b + "/depth/000001.png", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(d16.type(), CV_16U);
+  cv::Mat back;
+  d16.convertTo(back, CV_32F, o.depth_png16_scale);
+  EXPECT_LE(cv::norm(back, d32, cv::NORM_INF), 0.5 * o.depth_png16_scale + 1e-4);
+  EXPECT_NE(ReadTextFile(b + "/meta.yaml").find("depth_scale_mm: 0.01"), std::string::npos);
+  // Motion blur changes the image only.
+  EXPECT_EQ(ReadTextFile(a + "/mask/000001.png"), ReadTextFile(b + "/mask/000001.png"));
+  EXPECT_NE(ReadTextFile(a + "/rgb/000001.png"), ReadTextFile(b + "/rgb/000001.png"));
+}
+
 TEST(Dataset, BadOptionsFailClearlyAndLeaveNothingBehind) {
   const std::string root = testing::TempDir();
   SimulatorOptions o = SmallOptions();
