@@ -54,6 +54,7 @@ struct RunArgs {
   bool threaded = false;
   bool no_global_ba = false;
   double photometric = 0.0;
+  int window = 0;
   // Testing the RGB-D mode without learned depth: corrupt the given depth with smooth relative
   // noise and a global scale factor; evaluate keyframe depth against a ground-truth folder.
   double prior_noise = 0.0;
@@ -246,6 +247,7 @@ void Run(const RunArgs& a) {
   so.threaded = a.threaded;
   so.global_ba = !a.no_global_ba;
   so.photometric_weight = a.photometric;
+  if (a.window > 0) so.window = a.window;
   slam::Slam s(pre.output_camera(), so);
   PERSEUS_LOG_INFO("run: {} mode, SLAM input {}x{}, grid {}x{}", a.mode, a.size, a.size,
                    s.grid().width, s.grid().height);
@@ -351,6 +353,7 @@ void AddRunCommand(CLI::App& app) {
   run->add_flag("--threaded", args->threaded, "Run SLAM in its own thread (live input)");
   run->add_option("--photometric", args->photometric,
                   "Weight of the dense photometric BA term (0: flow correspondences only)");
+  run->add_option("--window", args->window, "Frontend window in keyframes (0: default)");
   run->add_flag("--no-global-ba", args->no_global_ba, "Skip the global BA at the end");
   run->callback([args] { Run(*args); });
 }
