@@ -1,5 +1,7 @@
 // perseus simulate — renders a phantom (CAO airway or BPH prostate) along an exploration
 // trajectory and writes a dataset folder with complete ground truth (sim/dataset.h).
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -9,6 +11,13 @@
 #include "perseus/util/check.h"
 
 namespace perseus::cli {
+namespace {
+
+// Set by Ctrl-C / SIGTERM; the dataset writer stops between frames and cleans up.
+std::atomic<bool> g_simulate_cancel{false};
+extern "C" void OnSimulateSignal(int) { g_simulate_cancel.store(true); }
+
+}  // namespace
 
 void AddSimulateCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
@@ -58,7 +67,12 @@ void AddSimulateCommand(CLI::App& app) {
     o.width = w;
     o.height = h;
     o.progress = ProgressOptions{};
+    o.cancel = &g_simulate_cancel;
+    std::signal(SIGINT, OnSimulateSignal);
+    std::signal(SIGTERM, OnSimulateSignal);
     const sim::DatasetSummary s = sim::WriteDataset(o, a->out);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     std::printf(
         "%s: %d frames of the %s phantom, path %.1f mm, closest to the wall %.2f mm, "
         "%.1f s\n",

@@ -280,6 +280,10 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
     ProgressReporter progress("simulate", options.frames, options.progress);
     const double half_shutter = 0.25 / options.fps;
     for (int i = 0; i < options.frames; ++i) {
+      if (options.cancel != nullptr && options.cancel->load()) {
+        PERSEUS_THROW_INPUT("simulate: interrupted after {} of {} frames; nothing was written", i,
+                            options.frames);
+      }
       const double t_s = seq.frame_t_ns[i] * 1e-9;
       std::vector<SE3> shutter;
       if (seq.render.motion_blur_samples > 1) {

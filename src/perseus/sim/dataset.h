@@ -22,6 +22,7 @@
 // end, so bad options or an interruption leave no partial dataset.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -66,6 +67,9 @@ struct SimulatorOptions {
   bool overwrite = false;  // replace an existing output folder
   // Progress bar (stream nullptr: silent, for tests).
   ProgressOptions progress{nullptr};
+  // Checked between frames: when it becomes true, WriteDataset removes its temporary folder and
+  // throws (the CLI sets it on Ctrl-C), so an interrupted run leaves nothing behind.
+  const std::atomic<bool>* cancel = nullptr;
   bool Check() const;
 };
 

@@ -162,6 +162,18 @@ TEST(Dataset, BadOptionsFailClearlyAndLeaveNothingBehind) {
     ++entries;
   }
   EXPECT_EQ(entries, 2);  // "file" and "exists" only
+  // An interrupted run removes its temporary folder.
+  std::atomic<bool> cancel{true};
+  SimulatorOptions c = SmallOptions();
+  c.cancel = &cancel;
+  EXPECT_THROW(WriteDataset(c, root + "/cancelled"), InputError);
+  EXPECT_FALSE(fs::exists(root + "/cancelled"));
+  entries = 0;
+  for (const auto& e : fs::directory_iterator(root)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 2);
 }
 
 }  // namespace
