@@ -20,7 +20,7 @@ bool IcpOptions::Check() const {
          max_correspondence_distance > 0 && final_correspondence_distance >= 0 &&
          final_correspondence_distance <= max_correspondence_distance &&
          convergence_tolerance >= 0 && max_source_points >= 3 && normal_neighbors >= 3 &&
-         min_fitness >= 0 && min_fitness <= 1;
+         min_fitness >= 0 && min_fitness <= 1 && max_scale_change >= 1;
 }
 
 namespace {
@@ -74,6 +74,9 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
   const double d_end =
       options.final_correspondence_distance > 0 ? options.final_correspondence_distance : d_max;
 
+  const double s_min = initial.scale() / options.max_scale_change;
+  const double s_max = initial.scale() * options.max_scale_change;
+
   // Stage 1: point-to-point with scale (Umeyama on the current pairs).
   const int n1 = options.point_to_point_iterations;
   for (int it = 0; it < n1; ++it) {
@@ -89,6 +92,13 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
     ++result.iterations;
     if (a.size() < 3) break;
     Sim3 next = AlignUmeyama(a, b, options.with_scale).dst_from_src;
+    if (options.with_scale && (next.scale() > s_max || next.scale() < s_min)) {
+      // Re-solve rigidly at the clamped scale.
+      const double s = std::clamp(next.scale(), s_min, s_max);
+      for (auto& p : a) p *= s;
+      next = AlignUmeyama(a, b, false).dst_from_src * Sim3(s, Mat3::Identity(), Vec3::Zero());
+      result.scale_at_limit = true;
+    }
     if (!options.with_scale) next = next * Sim3(initial.scale(), Mat3::Identity(), Vec3::Zero());
     const double change = ChangeNorm(T, next, extent);
     T = next;
@@ -146,7 +156,11 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
       if (!step.allFinite()) break;
       Vec7 delta = Vec7::Zero();
       delta.head(dof) = step;
-      const Sim3 next = Sim3::Exp(delta) * T;
+      Sim3 next = Sim3::Exp(delta) * T;
+      if (next.scale() > s_max || next.scale() < s_min) {
+        next = Sim3(std::clamp(next.scale(), s_min, s_max), next.rotation(), next.translation());
+        result.scale_at_limit = true;
+      }
       const double change = ChangeNorm(T, next, extent);
       T = next;
       if (change < options.convergence_tolerance) {
@@ -168,6 +182,10 @@ IcpResult AlignIcp(const PointCloud& source, const PointCloud& target, const Sim
   result.fitness = static_cast<double>(result.num_inliers) / src.size();
   result.rmse = result.num_inliers > 0 ? std::sqrt(sum_sq / result.num_inliers) : 0.0;
   result.usable = result.fitness >= options.min_fitness && result.num_inliers >= 3;
+  if (result.scale_at_limit) {
+    PERSEUS_LOG_WARN("ICP: the scale reached the limit of {}x the initial scale (max_scale_change)",
+                     options.max_scale_change);
+  }
   if (!result.usable) {
     PERSEUS_LOG_WARN(
         "ICP: only {:.1f}% of the points have a correspondence within {} (need {:.0f}%): the "

@@ -35,6 +35,9 @@ struct IcpOptions {
   size_t max_source_points = 200000;
   // Neighbours for normal estimation when the target cloud has no normals.
   int normal_neighbors = 12;
+  // The scale may move at most this factor away from the initial one (either way). Scaled ICP on
+  // a partial reconstruction can otherwise shrink it onto a small patch of the surface.
+  double max_scale_change = 1.5;
   // Minimum share of source points with a correspondence for the result to be usable.
   double min_fitness = 0.3;
   bool Check() const;
@@ -51,6 +54,7 @@ struct IcpResult {
   // or the initial alignment was too far off.
   bool IsUsable() const { return usable; }
   bool usable = false;
+  bool scale_at_limit = false;  // the scale was clamped by max_scale_change
 };
 
 // Aligns `source` onto `target` (target ≈ T * source). Throws InputError when either cloud is

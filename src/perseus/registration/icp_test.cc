@@ -101,6 +101,25 @@ TEST(Icp, FarOffStartIsReportedUnusable) {
   EXPECT_FALSE(r.IsUsable());
 }
 
+TEST(Icp, ScaleStaysWithinItsLimit) {
+  // A small patch of the tube against the whole tube, started 10% too large: ICP may rescale, but
+  // never beyond max_scale_change of the start.
+  Rng rng = testing::TestRng();
+  PointCloud patch;
+  for (int i = 0; i < 3000; ++i)
+    patch.points.push_back(TubePoint(rng.Uniform(0, 1.0), rng.Uniform(0, 8)));
+  const PointCloud target = Tube(rng, 50000);
+  IcpOptions options;
+  options.max_scale_change = 1.05;
+  const Sim3 start(1.1, Eigen::Quaterniond::Identity(), Vec3::Zero());
+  const IcpResult r = AlignIcp(patch, target, start, options);
+  EXPECT_GE(r.target_from_source.scale(), 1.1 / 1.05 - 1e-9);
+  EXPECT_LE(r.target_from_source.scale(), 1.1 * 1.05 + 1e-9);
+  IcpOptions bad;
+  bad.max_scale_change = 0.5;
+  EXPECT_FALSE(bad.Check());
+}
+
 TEST(Icp, EmptyCloudIsAnInputError) {
   PointCloud empty, one;
   one.points.emplace_back(0, 0, 0);
