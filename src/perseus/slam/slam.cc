@@ -185,7 +185,7 @@ class Slam::Impl {
       res.confident_fraction = conf;
       if (conf < opt_.min_confident_fraction) {
         MarkLost(&res, "too few confident correspondences to the last keyframe");
-      } else if (res.flow_px < opt_.motion_threshold) {
+      } else if (res.flow_px < opt_.motion_threshold && conf >= opt_.keyframe_confidence) {
         rec.gray = corr.gray;
         rec.ref_id = last.id;
         rec.ref_from_cam = last.world_from_cam.Inverse() * pose;

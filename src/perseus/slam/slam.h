@@ -37,6 +37,9 @@ struct SlamOptions {
   // iterations per pass.
   int tracking_passes = 1;
   int tracking_iterations = 3;
+  // A frame also becomes a keyframe when its confident fraction against the last keyframe falls
+  // below this (appearance changes faster than the flow grows: zoom, light), before it is lost.
+  double keyframe_confidence = 0.35;
   // A frame whose mean squared image gradient (gray levels² / px² at working resolution) is below
   // this is unusable (black, heavily blurred) and reported lost.
   double min_gradient_energy = 2.0;
