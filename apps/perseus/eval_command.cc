@@ -177,6 +177,12 @@ void AddEvalCommand(CLI::App& app) {
                 "Use the inverse of the registration similarity (e.g. --registration-field "
                 "base_from_ct of a simulated dataset's meta.yaml for a map in the robot base "
                 "frame)");
+  cmd->add_option("--icp-max-scale-change", a->options.icp.max_scale_change,
+                  "ICP keeps the scale within this factor of its start")
+      ->capture_default_str();
+  cmd->add_flag(
+      "--icp-rigid", [a](int64_t) { a->options.icp.with_scale = false; },
+      "ICP without scale (for a map that is already metric)");
   cmd->add_option("--icp-max-distance", a->options.icp.max_correspondence_distance,
                   "ICP correspondence distance in mm (must cover the initial error)")
       ->capture_default_str();
