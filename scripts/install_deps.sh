@@ -26,7 +26,7 @@ core=(
 )
 extra=(
   libtorch-dev                 # TorchScript runtime (optional backend)
-  python3-torch python3-onnx python3-numpy   # training and exporting the demo models
+  python3-torch python3-onnx python3-numpy python3-opencv  # training and exporting the demo models
   colmap                       # SfM baseline
 )
 
