@@ -6,11 +6,14 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <optional>
 #include <thread>
+#include <tuple>
 
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -30,6 +33,7 @@
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 #include "perseus/util/logging.h"
+#include "perseus/util/random.h"
 #include "perseus/util/timer.h"
 
 namespace perseus::pipeline {
@@ -87,6 +91,53 @@ models::ModelCard PrecomputedCard(const std::string& dir, models::Task task,
   return card;
 }
 
+// depth · scale · (1 + smooth field), the field a coarse 8×8 Gaussian grid upsampled: the
+// low-frequency, per-frame error of a learned depth model.
+cv::Mat CorruptDepth(const cv::Mat& depth, double sigma, double scale, Rng& rng) {
+  cv::Mat coarse(8, 8, CV_32F);
+  for (int i = 0; i < 64; ++i) coarse.at<float>(i) = static_cast<float>(rng.Normal(0, sigma));
+  cv::Mat field;
+  cv::resize(coarse, field, depth.size(), 0, 0, cv::INTER_CUBIC);
+  cv::Mat out = depth.mul(1.0f + field) * scale;
+  out.setTo(0, depth <= 0);
+  return out;
+}
+
+// Median relative error of the keyframes' grid depth against ground truth (raw geometry,
+// preprocessed like the frames), after the median ratio when the run has no metric scale.
+std::pair<double, double> KeyframeDepthError(const std::vector<slam::KeyframeResult>& kfs,
+                                             const std::string& gt_dir, const Preprocessor& pre,
+                                             int stride, bool align_scale) {
+  const std::vector<std::string> files = ListImages(gt_dir);
+  std::vector<double> est, gt;
+  for (const auto& kf : kfs) {
+    if (kf.frame_index >= static_cast<int>(files.size())) continue;
+    cv::Mat raw = cv::imread(files[kf.frame_index], cv::IMREAD_UNCHANGED);
+    PERSEUS_CHECK(!raw.empty() && raw.type() == CV_32F, "run: {}: expected a float TIFF in mm",
+                  files[kf.frame_index]);
+    const cv::Mat d = pre.ProcessDepth(raw);
+    for (int v = 0; v < kf.inv_depth.rows; ++v) {
+      for (int u = 0; u < kf.inv_depth.cols; ++u) {
+        const float g = d.at<float>(v * stride + stride / 2, u * stride + stride / 2);
+        const float r = kf.inv_depth.at<float>(v, u);
+        if (g > 0 && std::isfinite(g) && r > 0) {
+          est.push_back(1.0 / r);
+          gt.push_back(g);
+        }
+      }
+    }
+  }
+  if (est.empty()) return {std::nan(""), 1.0};
+  std::vector<double> ratio(est.size());
+  for (size_t k = 0; k < est.size(); ++k) ratio[k] = gt[k] / est[k];
+  std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+  const double s = align_scale ? ratio[ratio.size() / 2] : 1.0;
+  std::vector<double> err(est.size());
+  for (size_t k = 0; k < est.size(); ++k) err[k] = std::abs(est[k] * s - gt[k]) / gt[k];
+  std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+  return {err[err.size() / 2], s};
+}
+
 // One frame after capture, preprocessing and depth inference.
 struct PreparedFrame {
   int64_t index = 0;
@@ -124,6 +175,10 @@ struct Stages {
       } else {
         d = depth->Estimate(p.image, ref);  // the models see what SLAM sees
         p.depth_mm = d.depth_mm;
+      }
+      if (options->prior_noise > 0 || options->prior_scale != 1.0) {
+        Rng rng(MixSeed(options->prior_seed, static_cast<uint64_t>(f.index)));
+        p.depth_mm = CorruptDepth(p.depth_mm, options->prior_noise, options->prior_scale, rng);
       }
       // A prior that is mostly invalid (a model returning nonsense) is dropped for this frame.
       const double valid = cv::countNonZero(p.depth_mm > 0) /
@@ -350,6 +405,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.keyframes = static_cast<int>(kfs.size());
   PERSEUS_CHECK(!kfs.empty(), "run: SLAM produced no keyframes from {} frames ({} lost)",
                 summary.frames, summary.frames_lost);
+  if (!options.gt_depth.empty()) {
+    std::tie(summary.keyframe_depth_error, summary.depth_error_scale) =
+        KeyframeDepthError(kfs, options.gt_depth, pre, options.slam.stride, !slam.metric());
+  }
   std::vector<mapping::MapKeyframe> map_kfs(kfs.size());
   for (size_t k = 0; k < kfs.size(); ++k) {
     const slam::KeyframeResult& kf = kfs[k];
@@ -483,6 +542,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["fps"] = summary.fps;
   j["ms_per_frame_before_global_ba"] = summary.ms_per_frame_before_global_ba;
   j["ms_per_frame_after_global_ba"] = summary.ms_per_frame_after_global_ba;
+  if (std::isfinite(summary.keyframe_depth_error)) {
+    j["keyframe_depth_median_relative_error"] = summary.keyframe_depth_error;
+    j["keyframe_depth_error_scale"] = summary.depth_error_scale;
+  }
   j["global_ba_s"] = summary.global_ba_s;
   j["ms"] = {{"preprocess", summary.ms_preprocess},
              {"depth", summary.ms_depth},
@@ -511,6 +574,87 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   return summary;
 }
 
+void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
+  CheckFileExists(path, "run configuration");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    PERSEUS_THROW_INPUT("{}: not valid YAML ({})", path, e.what());
+  }
+  PERSEUS_CHECK(root.IsMap(), "{}: expected a map of sections", path);
+  // Each section is a map of known keys; a value of the wrong type is an error naming it.
+  auto section = [&](const std::string& name,
+                     const std::map<std::string, std::function<void(const YAML::Node&)>>& keys) {
+    const YAML::Node node = root[name];
+    if (!node) return;
+    PERSEUS_CHECK(node.IsMap(), "{}: '{}' must be a map", path, name);
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      auto it = keys.find(key);
+      if (it == keys.end()) {
+        std::string known;
+        for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k.first;
+        PERSEUS_THROW_INPUT("{}: unknown key '{}.{}' (known: {})", path, name, key, known);
+      }
+      try {
+        it->second(kv.second);
+      } catch (const YAML::Exception&) {
+        PERSEUS_THROW_INPUT("{}: '{}.{}' has a value of the wrong type", path, name, key);
+      }
+    }
+  };
+  for (const auto& kv : root) {
+    const std::string name = kv.first.as<std::string>();
+    PERSEUS_CHECK(name == "run" || name == "preprocess" || name == "slam" || name == "map" ||
+                      name == "registration",
+                  "{}: unknown section '{}' (known: run, preprocess, slam, map, registration)",
+                  path, name);
+  }
+  section("run", {{"mode",
+                   [&](const YAML::Node& n) {
+                     const std::string m = n.as<std::string>();
+                     PERSEUS_CHECK(m == "rgb" || m == "rgbd", "{}: run.mode: expected rgb or rgbd",
+                                   path);
+                     o->mode = m == "rgb" ? SlamMode::kRgb : SlamMode::kRgbd;
+                   }},
+                  {"threaded", [&](const YAML::Node& n) { o->threaded = n.as<bool>(); }},
+                  {"every", [&](const YAML::Node& n) { o->source.every = n.as<int>(); }},
+                  {"max_frames", [&](const YAML::Node& n) { o->source.max_frames = n.as<int>(); }},
+                  {"model_threads", [&](const YAML::Node& n) { o->model_threads = n.as<int>(); }}});
+  section(
+      "preprocess",
+      {{"size",
+        [&](const YAML::Node& n) {
+          o->preprocess.output_width = o->preprocess.output_height = n.as<int>();
+        }},
+       {"balance", [&](const YAML::Node& n) { o->preprocess.balance = n.as<double>(); }},
+       {"crop_margin", [&](const YAML::Node& n) { o->preprocess.crop_margin = n.as<double>(); }}});
+  section("slam",
+          {{"stride", [&](const YAML::Node& n) { o->slam.stride = n.as<int>(); }},
+           {"window", [&](const YAML::Node& n) { o->slam.window = n.as<int>(); }},
+           {"motion_threshold",
+            [&](const YAML::Node& n) { o->slam.motion_threshold = n.as<double>(); }},
+           {"global_ba", [&](const YAML::Node& n) { o->slam.global_ba = n.as<bool>(); }},
+           {"prior_weight", [&](const YAML::Node& n) { o->slam.prior_weight = n.as<double>(); }},
+           {"photometric_weight",
+            [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }}});
+  section("map",
+          {{"output_stride", [&](const YAML::Node& n) { o->map.output_stride = n.as<int>(); }},
+           {"min_agreeing_views",
+            [&](const YAML::Node& n) { o->map.min_agreeing_views = n.as<int>(); }},
+           {"num_neighbours", [&](const YAML::Node& n) { o->map.num_neighbours = n.as<int>(); }},
+           {"max_relative_depth_difference",
+            [&](const YAML::Node& n) { o->map.max_relative_depth_difference = n.as<double>(); }}});
+  section("registration",
+          {{"with_scale", [&](const YAML::Node& n) { o->registration.with_scale = n.as<bool>(); }},
+           {"estimate_time_offset",
+            [&](const YAML::Node& n) { o->registration.estimate_time_offset = n.as<bool>(); }},
+           {"max_time_offset_ms", [&](const YAML::Node& n) {
+              o->registration.max_time_offset_ns = static_cast<int64_t>(n.as<double>() * 1e6);
+            }}});
+}
+
 std::string FormatRunSummary(const RunSummary& s) {
   std::string t;
   auto row = [&](const std::string& k, const std::string& v) {
@@ -525,6 +669,10 @@ std::string FormatRunSummary(const RunSummary& s) {
   row("time per frame before global BA", fmt::format("{:.1f} ms", s.ms_per_frame_before_global_ba));
   row("time per frame after global BA", fmt::format("{:.1f} ms", s.ms_per_frame_after_global_ba));
   row("global BA", fmt::format("{:.2f} s", s.global_ba_s));
+  if (std::isfinite(s.keyframe_depth_error)) {
+    row("keyframe depth error (median rel.)",
+        fmt::format("{:.2f} %", 100 * s.keyframe_depth_error));
+  }
   if (s.frames > 0) {
     row("  preprocess / depth / track (per frame)",
         fmt::format("{:.1f} / {:.1f} / {:.1f} ms", s.ms_preprocess / s.frames,

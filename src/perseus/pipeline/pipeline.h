@@ -20,6 +20,7 @@
 //   summary.json                                 every number of the run
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -60,6 +61,14 @@ struct PipelineOptions {
   // Optional ground-truth label maps in the raw geometry (e.g. a simulated dataset's mask/):
   // the keyframes' maps are written rectified to gt_masks/ for evaluation.
   std::string gt_masks;
+  // Optional ground-truth depth maps in the raw geometry (mm): the keyframes' depth is scored
+  // against them (RunSummary::keyframe_depth_error).
+  std::string gt_depth;
+  // Testing RGB-D mode without a learned model: the depth prior is multiplied by prior_scale and
+  // by a smooth relative noise field of standard deviation prior_noise (seeded per frame).
+  double prior_noise = 0.0;
+  double prior_scale = 1.0;
+  uint64_t prior_seed = 1;
 
   FrameSourceOptions source;
   PreprocessorOptions preprocess;
@@ -92,6 +101,10 @@ struct RunSummary {
   double ms_per_frame_after_global_ba = 0;   // including the global BA
   double global_ba_s = 0;
   double ms_preprocess = 0, ms_depth = 0, ms_track = 0, ms_segmentation = 0, ms_mapping = 0;
+  // Median relative error of the keyframes' grid depth against gt_depth (NaN without it); in
+  // arbitrary-scale runs after dividing out the median ratio (depth_error_scale).
+  double keyframe_depth_error = std::nan("");
+  double depth_error_scale = 1.0;
   int depth_invalid_frames = 0;  // frames whose depth prior was mostly invalid and was dropped
   bool metric = false;           // map in mm (RGB-D prior or robot registration)
   std::string frame;             // "robot base (mm)", "SLAM (mm)", "SLAM (arbitrary units)"
@@ -102,6 +115,11 @@ struct RunSummary {
 };
 
 RunSummary RunPipeline(const PipelineOptions& options);
+
+// Fills options from a YAML run configuration (keys mirror the option structs, e.g.
+// `slam: {window: 25, motion_threshold: 2.4}`, `map: {output_stride: 2}`,
+// `preprocess: {size: 384, balance: 0}`). Unknown keys are errors naming the file and key.
+void ApplyRunConfig(const std::string& path, PipelineOptions* options);
 
 // The table printed at the end of `perseus run`.
 std::string FormatRunSummary(const RunSummary& summary);
