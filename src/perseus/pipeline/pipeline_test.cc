@@ -56,10 +56,10 @@ class PipelineTest : public ::testing::Test {
     o.robot_log = *dir_ + "/data/robot.csv";
     o.handeye = *dir_ + "/data/handeye_gt.yaml";
     o.out_dir = out;
-    o.preprocess.output_width = 128;
-    o.preprocess.output_height = 128;
+    o.preprocess.output_width = 192;
+    o.preprocess.output_height = 192;
     o.slam.window = 12;
-    o.slam.motion_threshold = 1.0;  // a 16×16 grid
+    o.slam.motion_threshold = 1.2;  // a 24×24 grid
     o.progress.stream = nullptr;
     return o;
   }
