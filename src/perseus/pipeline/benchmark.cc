@@ -18,13 +18,14 @@ namespace perseus::pipeline {
 namespace fs = std::filesystem;
 
 std::vector<BenchSequence> DefaultBenchSequences() {
-  // Seeds from 9001 up: the demo models were trained and validated on seeds below 1000.
+  // Seeds from 9001 up: the demo models were trained and validated on seeds below 1000. BPH seeds
+  // 9011 and 9013 are skipped: the simulator's planner finds no path 1 mm clear of their walls.
   return {
       {"cao-1", sim::PhantomKind::kCao, 9001, 600, false},
       {"cao-2", sim::PhantomKind::kCao, 9002, 600, false},
       {"cao-3", sim::PhantomKind::kCao, 9003, 600, false},
-      {"bph-1", sim::PhantomKind::kBph, 9011, 600, false},
-      {"bph-2", sim::PhantomKind::kBph, 9012, 600, false},
+      {"bph-1", sim::PhantomKind::kBph, 9012, 600, false},
+      {"bph-2", sim::PhantomKind::kBph, 9014, 600, false},
       {"bph-sub", sim::PhantomKind::kBph, 9021, 600, true},
   };
 }
