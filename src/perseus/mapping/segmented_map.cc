@@ -15,7 +15,7 @@ namespace perseus::mapping {
 bool SegmentedMapOptions::Check() const {
   return output_stride >= 1 && guided_radius >= 1 && guided_epsilon > 0 && num_neighbours >= 0 &&
          min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
-         max_relative_depth_difference > 0 && min_inverse_depth >= 0;
+         max_relative_depth_difference > 0 && min_inverse_depth >= 0 && max_depth_over_median > 1.0;
 }
 
 namespace {
@@ -49,6 +49,17 @@ cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) 
                       (valid == nullptr || valid[u] != 0);
       dst[u] = ok ? 1.0f / src[u] : 0.0f;
     }
+  }
+  std::vector<float> valid;
+  valid.reserve(depth.total());
+  for (auto it = depth.begin<float>(); it != depth.end<float>(); ++it) {
+    if (*it > 0) valid.push_back(*it);
+  }
+  if (!valid.empty()) {
+    std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
+    const float max_depth =
+        static_cast<float>(options.max_depth_over_median) * valid[valid.size() / 2];
+    depth.setTo(0.0f, depth > max_depth);
   }
   return depth;
 }

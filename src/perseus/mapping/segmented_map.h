@@ -57,6 +57,10 @@ struct SegmentedMapOptions {
   double max_relative_depth_difference = 0.02;
   // Pixels with (upsampled) inverse depth at or below this are dropped.
   double min_inverse_depth = 1e-3;
+  // Pixels deeper than this multiple of their keyframe's median depth are dropped: the far lumen
+  // is dark and textureless, its inverse depth sits near the clamp and neighbouring keyframes
+  // "agree" on it only because relative depth differences vanish far away.
+  double max_depth_over_median = 6.0;
 
   bool Check() const;
 };

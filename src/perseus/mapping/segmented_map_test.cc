@@ -113,6 +113,23 @@ TEST(SegmentedMap, MultiViewFilterRemovesAnInconsistentKeyframe) {
   EXPECT_GT(unfiltered.all.size(), map.all.size());
 }
 
+TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(3);
+  // A dark far lumen: a corner of keyframe 1 at inverse depth 0.002 (depth 500, 50× the rest).
+  kfs[1].inv_depth(cv::Rect(0, 0, 4, 4)).setTo(0.002f);
+  SegmentedMapOptions lax;
+  lax.min_agreeing_views = 0;  // only the depth cut can remove them
+  const SegmentedMap map = BuildSegmentedMap(kfs, kClasses, lax);
+  float deepest = 0;
+  for (const auto& p : map.all.points) deepest = std::max(deepest, p.z());
+  EXPECT_LT(deepest, 6.5f * kPlaneZ);  // 6 × the median (the upsampled rim of the patch)
+  lax.max_depth_over_median = 1e3;
+  const SegmentedMap kept = BuildSegmentedMap(kfs, kClasses, lax);
+  deepest = 0;
+  for (const auto& p : kept.all.points) deepest = std::max(deepest, p.z());
+  EXPECT_GT(deepest, 100.0f);
+}
+
 TEST(SegmentedMap, DensityFollowsTheOutputStride) {
   SegmentedMapOptions dense;
   dense.output_stride = 1;
