@@ -8,7 +8,7 @@ endif()
 
 perseus_module(NAME models
   SRCS ${PERSEUS_MODELS_SRCS}
-  DEPS perseus::camera perseus::util opencv_core opencv_imgproc opencv_imgcodecs
+  DEPS perseus::io perseus::camera perseus::util opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE_DEPS opencv_dnn yaml-cpp nlohmann_json::nlohmann_json)
 if(PERSEUS_HAVE_TORCH)
   target_link_libraries(perseus_models PRIVATE ${TORCH_LIBRARIES})

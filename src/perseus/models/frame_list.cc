@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "perseus/io/dataset.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 
@@ -14,19 +15,9 @@ namespace fs = std::filesystem;
 
 std::vector<std::string> ListImages(const std::string& dir) {
   PERSEUS_CHECK(fs::is_directory(dir), "image folder: {} does not exist", dir);
-  std::vector<std::string> files;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::string ext = entry.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return std::tolower(c); });
-    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" ||
-        ext == ".tiff") {
-      files.push_back(entry.path().string());
-    }
-  }
+  // The listing (extensions, natural order) is the io module's; only the emptiness check is ours.
+  std::vector<std::string> files = perseus::ListImages(dir);
   PERSEUS_CHECK(!files.empty(), "image folder: {} has no images (png, jpg, bmp, tif)", dir);
-  std::sort(files.begin(), files.end(), NaturalLess);
   return files;
 }
 

@@ -9,8 +9,8 @@
 
 namespace perseus::models {
 
-// Image files (png, jpg, jpeg, bmp, tif, tiff) of a folder in natural order; throws InputError
-// if the folder does not exist or has none.
+// perseus::ListImages (io/dataset.h), and an InputError if the folder does not exist or has no
+// images.
 std::vector<std::string> ListImages(const std::string& dir);
 
 // The endoscope circle from the per-pixel maximum of up to `max_frames` frames spread over the
