@@ -601,6 +601,96 @@ cv::Mat CheckerboardCalibrator::DrawReport(const CalibrationResult& r) const {
   return canvas;
 }
 
+namespace {
+
+// Grey level at a board point (mm), bilinear; NaN outside the image.
+double GreyAt(const cv::Mat& grey, const CameraModel& camera, const SE3& cam_from_board,
+              const Vec3& p) {
+  Vec2 px;
+  if (!camera.Project(cam_from_board * p, &px)) return std::nan("");
+  if (px.x() < 0 || px.y() < 0 || px.x() > grey.cols - 2 || px.y() > grey.rows - 2) {
+    return std::nan("");
+  }
+  cv::Mat patch;
+  cv::getRectSubPix(grey, cv::Size(1, 1), cv::Point2f(px.x(), px.y()), patch, CV_32F);
+  return patch.at<float>(0, 0);
+}
+
+BoardPose SolveBoardPose(const CameraModel& camera, const std::vector<cv::Point2f>& corners,
+                         const CheckerboardOptions& board) {
+  const std::vector<cv::Point3d> object = BoardPoints(board);
+  PERSEUS_CHECK(corners.size() == object.size(),
+                "board pose: expected {} corners ({}x{} board), found {}", object.size(),
+                board.cols, board.rows, corners.size());
+  // Normalised image coordinates of the corners' bearings: a pinhole camera with K = I.
+  std::vector<cv::Point2d> normalised;
+  normalised.reserve(corners.size());
+  for (const cv::Point2f& c : corners) {
+    Eigen::Vector3d b;
+    PERSEUS_CHECK(camera.Unproject(Vec2(c.x, c.y), &b) && b.z() > 1e-6,
+                  "board pose: corner ({:.1f}, {:.1f}) has no bearing in front of the camera", c.x,
+                  c.y);
+    normalised.emplace_back(b.x() / b.z(), b.y() / b.z());
+  }
+  const cv::Matx33d identity = cv::Matx33d::eye();
+  cv::Vec3d rvec, tvec;
+  PERSEUS_CHECK(cv::solvePnP(object, normalised, identity, cv::noArray(), rvec, tvec, false,
+                             cv::SOLVEPNP_IPPE) &&
+                    cv::solvePnP(object, normalised, identity, cv::noArray(), rvec, tvec, true,
+                                 cv::SOLVEPNP_ITERATIVE),
+                "board pose: PnP found no pose for the {} corners", corners.size());
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  Eigen::Matrix3d R;
+  cv::cv2eigen(cv::Mat(r), R);
+  BoardPose pose;
+  pose.cam_from_board = SE3(Eigen::Quaterniond(R), Vec3(tvec[0], tvec[1], tvec[2]));
+  double sum_sq = 0.0;
+  for (size_t i = 0; i < object.size(); ++i) {
+    const Vec3 p = pose.cam_from_board * Vec3(object[i].x, object[i].y, object[i].z);
+    Vec2 px;
+    PERSEUS_CHECK(camera.Project(p, &px), "board pose: corner {} projects behind the camera", i);
+    sum_sq += (px - Vec2(corners[i].x, corners[i].y)).squaredNorm();
+  }
+  pose.rms_px = std::sqrt(sum_sq / static_cast<double>(object.size()));
+  return pose;
+}
+
+}  // namespace
+
+BoardPose EstimateBoardPose(const CameraModel& camera, const std::vector<cv::Point2f>& corners,
+                            const CheckerboardOptions& board, const cv::Mat& image) {
+  BoardPose pose = SolveBoardPose(camera, corners, board);
+  if (image.empty()) return pose;
+  // Mean grey of the squares between inner corners that should be black and of those that
+  // should be white: if the "black" ones are brighter, the detector started from the far end.
+  const cv::Mat grey = ToGrey(image);
+  double black = 0, white = 0;
+  int nb = 0, nw = 0;
+  for (int j = 0; j + 1 < board.rows; ++j) {
+    for (int i = 0; i + 1 < board.cols; ++i) {
+      const double g =
+          GreyAt(grey, camera, pose.cam_from_board,
+                 Vec3((i + 0.5) * board.square_size, (j + 0.5) * board.square_size, 0));
+      if (!std::isfinite(g)) continue;
+      if ((i + j) % 2 == 0) {
+        black += g;
+        ++nb;
+      } else {
+        white += g;
+        ++nw;
+      }
+    }
+  }
+  PERSEUS_CHECK(nb > 0 && nw > 0, "board pose: the board's squares are outside the image");
+  if (black / nb > white / nw) {
+    const std::vector<cv::Point2f> reversed(corners.rbegin(), corners.rend());
+    pose = SolveBoardPose(camera, reversed, board);
+    pose.flipped = true;
+  }
+  return pose;
+}
+
 double MaxProjectionDifference(const CameraModel& a, const CameraModel& b,
                                const EndoscopeCircle& circle, int step) {
   PERSEUS_REQUIRE(step > 0);

@@ -20,6 +20,7 @@
 
 #include "perseus/camera/camera_model.h"
 #include "perseus/camera/preprocessor.h"
+#include "perseus/geometry/se3.h"
 
 namespace perseus {
 
@@ -149,6 +150,24 @@ class CheckerboardCalibrator {
   cv::Mat last_thumb_;  // thumbnail of the previous image (duplicate check)
   std::vector<CalibrationView> views_;
 };
+
+// The board's pose in a calibrated camera from its detected corners (PnP on the bearings, so it
+// works for any lens model): cam_from_board in the board's units (mm), and the RMS reprojection
+// error (px) of the corners. Throws InputError when the pose cannot be found.
+//
+// A detector may list the corners of a non-square board starting from either end (a 180° turn
+// of the board frame), which would give views of one board inconsistent poses. With the image,
+// the order is fixed by the board's colouring: corner (0, 0) is the inner corner whose outer
+// diagonal square, (−1, −1), is black, so the squares between inner corners (i, j) and
+// (i + 1, j + 1) are black when i + j is even (the simulator's boards and the common printed
+// pattern). `flipped` says the detector's order was reversed.
+struct BoardPose {
+  SE3 cam_from_board;
+  double rms_px = 0.0;
+  bool flipped = false;
+};
+BoardPose EstimateBoardPose(const CameraModel& camera, const std::vector<cv::Point2f>& corners,
+                            const CheckerboardOptions& board, const cv::Mat& image = cv::Mat());
 
 // Largest difference (px) between where two cameras of the same size project the rays of the
 // first camera's pixels inside `circle` (the whole image if invalid), sampled every `step` px:

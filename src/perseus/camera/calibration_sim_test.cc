@@ -83,6 +83,35 @@ TEST_P(CalibrationOnSimulator, RecoversTheTrueFisheye) {
   EXPECT_LT(diff, 0.3);
 }
 
+// The board's pose from its corners through the true fisheye, whichever end the corner list
+// starts from: the colouring fixes the order (what hand-eye calibration needs).
+TEST(BoardPoseOnSimulator, MatchesTheRenderedPoseInEitherCornerOrder) {
+  const FisheyeCamera camera = sim::MakeEndoscopeCamera(640, 480);
+  sim::CheckerboardOptions sb;
+  sb.images = 4;
+  sb.blurred_fraction = 0;
+  sb.partial_fraction = 0;
+  const auto images = sim::RenderCheckerboards(camera, sb, 239.0);
+  CheckerboardOptions board;
+  board.cols = sb.cols;
+  board.rows = sb.rows;
+  board.square_size = sb.square_mm;
+  for (const sim::CheckerboardImage& view : images) {
+    std::vector<cv::Point2f> corners;
+    for (const Vec2& p : view.corners_px) corners.emplace_back(p.x(), p.y());
+    const std::vector<cv::Point2f> reversed(corners.rbegin(), corners.rend());
+    for (bool reverse : {false, true}) {
+      const BoardPose pose =
+          EstimateBoardPose(camera, reverse ? reversed : corners, board, view.image);
+      EXPECT_EQ(pose.flipped, reverse);
+      const SE3 err = view.cam_from_board.Inverse() * pose.cam_from_board;
+      EXPECT_LT(err.translation().norm(), 0.01) << "mm";
+      EXPECT_LT(Eigen::AngleAxisd(err.rotation_matrix()).angle(), 1e-3) << "rad";
+      EXPECT_LT(pose.rms_px, 0.01);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Sizes, CalibrationOnSimulator,
                          ::testing::Values(SimCase{320, 320}, SimCase{640, 480}),
                          [](const ::testing::TestParamInfo<SimCase>& info) {

@@ -107,12 +107,15 @@ HandEyeResult CalibrateHandEye(const Trajectory& base_from_ee, const Trajectory&
       ++skipped;
       continue;
     }
-    // Only interpolate across short gaps of the log.
+    // Only interpolate across short gaps of the log (a pose logged at the camera's instant,
+    // e.g. one per checkerboard view, needs no interpolation however sparse the log).
     const auto& samples = base_from_ee.poses();
     auto it = std::lower_bound(samples.begin(), samples.end(), t_robot,
                                [](const StampedPose& p, int64_t t) { return p.t_ns < t; });
     int64_t gap = 0;
-    if (it != samples.end() && it != samples.begin()) gap = it->t_ns - (it - 1)->t_ns;
+    if (it != samples.end() && it != samples.begin() && it->t_ns != t_robot) {
+      gap = it->t_ns - (it - 1)->t_ns;
+    }
     if (gap > options.max_time_gap_ns) {
       ++skipped;
       continue;

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "perseus/camera/calibration_io.h"
+#include "perseus/io/dataset.h"
 #include "perseus/io/point_cloud_io.h"
 #include "perseus/io/robot_log_io.h"
 #include "perseus/io/trajectory_io.h"
@@ -268,6 +269,28 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
         csv << line;
       }
       WriteTextFileAtomically(t + "calib/cam_from_board.csv", csv.str());
+      // The robot held the endoscope for these views (the hand-eye calibration sequence): the
+      // board fixed somewhere in the robot base, base_from_ee = base_from_board ·
+      // board_from_cam · cam_from_ee with the same kinematic noise, image k at k seconds on
+      // the robot clock (calib/timestamps.txt).
+      Rng rrng(MixSeed(options.seed, 0xCA1B07));
+      SE3 base_from_board = RandomRotation(rrng);
+      base_from_board.translation() =
+          Vec3(rrng.Uniform(300, 500), rrng.Uniform(-200, 200), rrng.Uniform(0, 100));
+      const SE3 cam_from_ee = seq.ee_from_cam.Inverse();
+      const double sigma_r = options.robot.noise_rotation_deg * M_PI / 180.0;
+      Trajectory calib_robot;
+      std::vector<int64_t> calib_t;
+      for (size_t i = 0; i < boards.size(); ++i) {
+        const int64_t t_ns = static_cast<int64_t>(i) * 1'000'000'000LL;
+        SE3 pose = base_from_board * boards[i].cam_from_board.Inverse() * cam_from_ee;
+        pose = pose * SmallRotation(rrng.NormalVector<3>(sigma_r));
+        pose.translation() += rrng.NormalVector<3>(options.robot.noise_translation_mm);
+        calib_robot.Append(t_ns, pose);
+        calib_t.push_back(t_ns);
+      }
+      WriteRobotLog(t + "calib/robot.csv", calib_robot);
+      WriteTimestamps(t + "calib/timestamps.txt", calib_t);
     }
 
     // The frames.
@@ -397,6 +420,8 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
       m << YAML::Key << "inner_corners_rows" << YAML::Value << b.rows;
       m << YAML::Key << "square_mm" << YAML::Value << b.square_mm;
       m << YAML::Key << "poses" << YAML::Value << "calib/cam_from_board.csv";
+      m << YAML::Key << "robot_log" << YAML::Value
+        << "calib/robot.csv = base_from_ee at each view (t_ns = k s, calib/timestamps.txt)";
       m << YAML::EndMap;
       m << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
       m << YAML::Key << "log" << YAML::Value << "robot.csv = base_from_ee on the robot clock";

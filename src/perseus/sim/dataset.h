@@ -16,7 +16,9 @@
 //                      cam_from_ee
 //   handeye_gt.yaml    the hidden ee_from_cam (4x4, mm)
 //   fiducials.csv      five pairs of surface points with their true distances (mm)
-//   calib/NNNNNN.png   checkerboard images through the same camera, calib/cam_from_board.csv
+//   calib/NNNNNN.png   checkerboard images through the same camera, calib/cam_from_board.csv;
+//                      calib/robot.csv: base_from_ee at each view (the robot holding the
+//                      endoscope over a fixed board, kinematic noise), calib/timestamps.txt
 //
 // Everything is written into a temporary folder beside the output folder and renamed at the
 // end, so bad options or an interruption leave no partial dataset.
