@@ -2,11 +2,15 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "perseus/camera/calibration_io.h"
+#include "perseus/io/dataset.h"
 #include "perseus/io/point_cloud_io.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/io/transform_io.h"
@@ -195,6 +199,54 @@ TEST_F(PipelineTest, BadInputsAreClearErrorsBeforeAnyWork) {
   o = Options(tmp + "/d");
   o.robot_log.clear();
   EXPECT_THAT(error_of(o), HasSubstr("--robot and --handeye go together"));
+
+  // Label maps with a class the run was not told about: stopped before anything is written.
+  const std::string masks = tmp + "/masks9";
+  fs::create_directories(masks);
+  for (const auto& e : fs::directory_iterator(*dir_ + "/data/mask")) {
+    cv::Mat m = cv::imread(e.path().string(), cv::IMREAD_UNCHANGED);
+    m.setTo(9, m > 0);
+    cv::imwrite(masks + "/" + e.path().filename().string(), m);
+  }
+  o = Options(tmp + "/e");
+  o.segmentation = masks;
+  o.robot_log.clear();
+  o.handeye.clear();
+  EXPECT_THAT(error_of(o), HasSubstr("000000.png: label 9 found, but the card " + masks +
+                                     " has only 6 classes"));
+  EXPECT_FALSE(fs::exists(o.out_dir));
+}
+
+// A depth "model" that returns nonsense for some frames (NaN, infinite, or nothing): those
+// priors are dropped and counted, the run goes on and its map still lies on the surface.
+TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
+  const std::string depth = testing::TempDir() + "/depth";
+  fs::copy(*dir_ + "/data/depth", depth);
+  const std::vector<std::string> files = ListImages(depth);
+  for (int i = 30; i < 40; ++i) {
+    cv::Mat d = cv::imread(files[i], cv::IMREAD_UNCHANGED);
+    const float bad = i % 3 == 0   ? std::numeric_limits<float>::quiet_NaN()
+                      : i % 3 == 1 ? std::numeric_limits<float>::infinity()
+                                   : 0.0f;
+    d.setTo(bad);
+    cv::imwrite(files[i], d);
+  }
+  // A few NaN pixels in an otherwise good frame are masked, not passed on.
+  {
+    cv::Mat d = cv::imread(files[50], cv::IMREAD_UNCHANGED);
+    d(cv::Rect(100, 100, 20, 20)).setTo(std::numeric_limits<float>::quiet_NaN());
+    cv::imwrite(files[50], d);
+  }
+  PipelineOptions o = Options(testing::TempDir() + "/run");
+  o.depth = depth;
+  const RunSummary s = RunPipeline(o);
+  EXPECT_EQ(s.depth_invalid_frames, 10);
+  EXPECT_THAT(::testing::PrintToString(s.warnings), HasSubstr("mostly invalid in 10 frames"));
+  EXPECT_LE(s.frames_lost, 2);
+  EXPECT_TRUE(s.registered);
+  EXPECT_LT(s.registration.position_rmse_mm, 1.0);
+  const PointCloud map = ReadPly(o.out_dir + "/map.ply");
+  for (const Eigen::Vector3f& p : map.points) ASSERT_TRUE(p.allFinite());
 }
 
 }  // namespace
