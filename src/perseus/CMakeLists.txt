@@ -11,6 +11,7 @@ set(PERSEUS_MODULES
   mapping       # 6 segmented point clouds
   registration  # 6 hand-eye, trajectory alignment, ICP
   eval          # 7 metrics against ground truth
+  sfm           # 7 structure from motion through COLMAP (a baseline)
   pipeline      # 8 a whole run
 )
 foreach(module ${PERSEUS_MODULES})
