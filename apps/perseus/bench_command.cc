@@ -44,6 +44,8 @@ struct BenchArgs {
   std::string difficulty = "real";
   int frames = 0;
   bool threaded = true;
+  bool no_sfm = false;  // skip the SfM (COLMAP) column
+  int sfm_every = 0;    // > 0: overrides the bench's SfM frame step
 };
 
 void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
@@ -63,6 +65,8 @@ pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
   o.frames_override = a.frames;
   o.modes = ParseModes(a.modes);
   o.pipeline.threaded = a.threaded;
+  o.sfm = !a.no_sfm;
+  if (a.sfm_every > 0) o.sfm_options.source.every = a.sfm_every;
   return o;
 }
 
@@ -82,6 +86,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--difficulty", a->difficulty, "Rendering: easy, real or hard")
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Override every sequence's length (quick runs)");
+  cmd->add_flag("--no-sfm", a->no_sfm, "Skip the structure-from-motion (COLMAP) column");
+  cmd->add_option("--sfm-every", a->sfm_every, "SfM: use every N-th frame (default 5)");
   cmd->callback([a] {
     pipeline::BenchOptions o = CommonOptions(*a);
     if (!a->sequences.empty()) {
@@ -109,6 +115,7 @@ void AddDemoCommand(CLI::App& app) {
   a->out = "out/demo";
   a->modes = "rgbd";
   a->frames = 300;
+  a->no_sfm = true;  // the demo shows the pipeline; `perseus bench` has the SfM column
   auto phantom = std::make_shared<std::string>("cao");
   CLI::App* cmd = app.add_subcommand(
       "demo", "Render a phantom, run the full pipeline on it, evaluate against its CT");

@@ -1,6 +1,6 @@
 perseus_module(NAME pipeline
   SRCS pipeline.cc fiducials.cc benchmark.cc
-  DEPS perseus::slam perseus::mapping perseus::registration perseus::eval perseus::models perseus::sim
+  DEPS perseus::sfm perseus::slam perseus::mapping perseus::registration perseus::eval perseus::models perseus::sim
        perseus::io perseus::camera
   PRIVATE_DEPS nlohmann_json::nlohmann_json yaml-cpp opencv_imgproc opencv_imgcodecs)
 

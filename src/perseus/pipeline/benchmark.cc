@@ -1,5 +1,7 @@
 #include "perseus/pipeline/benchmark.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -38,6 +40,7 @@ bool BenchOptions::Check() const {
 namespace {
 
 const char* ModeName(SlamMode m) { return m == SlamMode::kRgb ? "RGB" : "RGB-D"; }
+const char* MethodName(const BenchRun& r) { return r.sfm ? "SfM" : ModeName(r.mode); }
 
 std::string Stamp(const sim::SimulatorOptions& o) {
   return fmt::format("phantom {} seed {} frames {} size {}x{} difficulty {} submerged {}\n",
@@ -90,7 +93,91 @@ SE3 ReadBaseFromCt(const std::string& meta_path) {
 
 std::string Fmt(double v, int decimals) { return fmt::format("{:.{}f}", v, decimals); }
 
+// Scores a finished run folder against the sequence's CT exactly as for every method: the map is
+// in the robot base frame, and the simulator knows where the CT is in it.
+void EvaluateBenchRun(const std::string& data, BenchRun* run) {
+  eval::RunInputs in = eval::RunInputsFromFolder(
+      fmt::format("{} {}", run->sequence.name, MethodName(*run)), run->run_dir);
+  in.masks_dir = run->run_dir + "/gt_masks";
+  in.registration_path = run->run_dir + "/ct_from_map.yaml";
+  WriteTransformYaml(in.registration_path, "ct_from_map",
+                     ReadBaseFromCt(data + "/meta.yaml").Inverse().Matrix());
+  eval::ReferenceInputs ref_in;
+  ref_in.ct_path = data + "/ct_surface.ply";
+  ref_in.ct_target_path = data + "/ct_target.ply";
+  ref_in.gt_trajectory_path = data + "/poses_gt.tum";
+  const eval::Reference ref = eval::LoadReference(ref_in);
+  eval::EvaluateOptions eo;
+  eo.placement = eval::Placement::kKnown;
+  eo.registration_field = "ct_from_map";
+  eo.out_dir = run->run_dir;
+  run->evaluation = eval::EvaluateRun(in, ref, eo);
+}
+
+// The SfM run of one sequence: COLMAP on the same frames, registered to the same robot log.
+BenchRun RunBenchSfm(const BenchSequence& seq, const std::string& data,
+                     const std::string& data_error, const BenchOptions& options) {
+  BenchRun run;
+  run.sequence = seq;
+  run.sfm = true;
+  run.run_dir = fmt::format("{}/{}-sfm", options.out_dir, seq.name);
+  if (!data_error.empty()) {
+    run.error = data_error;
+    return run;
+  }
+  try {
+    sfm::SfmOptions o = options.sfm_options;
+    o.input = data;
+    o.camera_path = data + "/camera.yaml";
+    o.segmentation = options.models_dir + "/perseus_seg_" +
+                     std::string(sim::PhantomKindName(seq.phantom)) + ".yaml";
+    o.robot_log = data + "/robot.csv";
+    o.handeye = data + "/handeye_gt.yaml";
+    o.gt_masks = data + "/mask";
+    o.out_dir = run.run_dir;
+    o.preprocess = options.pipeline.preprocess;  // the frames SLAM sees
+    o.progress = options.progress;
+    PERSEUS_LOG_INFO("bench: {} SfM (COLMAP)", seq.name);
+    run.sfm_summary = sfm::RunSfm(o);
+    const sfm::SfmSummary& s = run.sfm_summary;
+    // The fields the table shares with SLAM runs.
+    run.summary.frames = s.frames;
+    run.summary.frames_lost = s.frames - s.frames_registered;
+    run.summary.keyframes = s.frames_registered;
+    run.summary.points = s.points;
+    run.summary.target_points = s.target_points;
+    run.summary.wall_s = s.wall_s;
+    run.summary.fps = s.frames / std::max(1e-9, s.wall_s);
+    run.summary.ms_per_frame_before_global_ba = std::nan("");
+    run.summary.ms_per_frame_after_global_ba = s.ms_per_frame;
+    run.summary.registered = s.registered;
+    run.summary.registration = s.registration;
+    EvaluateBenchRun(data, &run);
+    try {
+      // Sparse depth: few marks fall on an observation, so this may measure none.
+      run.fiducials = MeasureFiducialScale(run.run_dir, ReadFiducials(data + "/fiducials.csv"),
+                                           ReadTum(data + "/poses_gt.tum"));
+    } catch (const Error& e) {
+      PERSEUS_LOG_WARN("bench: {} SfM: no fiducial scale ({})", seq.name, e.what());
+    }
+    run.ok = true;
+  } catch (const Error& e) {
+    run.error = e.what();
+    PERSEUS_LOG_WARN("bench: {} SfM failed: {}", seq.name, e.what());
+  }
+  return run;
+}
+
 }  // namespace
+
+sfm::SfmOptions BenchSfmOptions() {
+  sfm::SfmOptions o;
+  o.source.every = 5;
+  o.matcher = sfm::Matcher::kSequential;
+  o.overlap = 5;
+  o.sift_max_features = 1024;
+  return o;
+}
 
 std::vector<BenchRun> RunBench(const BenchOptions& options) {
   PERSEUS_CHECK(options.Check(), "bench: invalid options");
@@ -106,6 +193,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
       data_error = e.what();
     }
     const std::string kind = sim::PhantomKindName(seq.phantom);
+    if (options.sfm) runs.push_back(RunBenchSfm(seq, data, data_error, options));
     for (SlamMode mode : options.modes) {
       BenchRun run;
       run.sequence = seq;
@@ -134,23 +222,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
         PERSEUS_LOG_INFO("bench: {} {}", seq.name, ModeName(mode));
         run.summary = RunPipeline(p);
 
-        eval::RunInputs in =
-            eval::RunInputsFromFolder(fmt::format("{} {}", seq.name, ModeName(mode)), run.run_dir);
-        in.masks_dir = run.run_dir + "/gt_masks";
-        // The map is in the robot base frame; the simulator knows where the CT is in it.
-        in.registration_path = run.run_dir + "/ct_from_map.yaml";
-        WriteTransformYaml(in.registration_path, "ct_from_map",
-                           ReadBaseFromCt(data + "/meta.yaml").Inverse().Matrix());
-        eval::ReferenceInputs ref_in;
-        ref_in.ct_path = data + "/ct_surface.ply";
-        ref_in.ct_target_path = data + "/ct_target.ply";
-        ref_in.gt_trajectory_path = data + "/poses_gt.tum";
-        const eval::Reference ref = eval::LoadReference(ref_in);
-        eval::EvaluateOptions eo;
-        eo.placement = eval::Placement::kKnown;
-        eo.registration_field = "ct_from_map";
-        eo.out_dir = run.run_dir;
-        run.evaluation = eval::EvaluateRun(in, ref, eo);
+        EvaluateBenchRun(data, &run);
         run.fiducials = MeasureFiducialScale(run.run_dir, ReadFiducials(data + "/fiducials.csv"),
                                              ReadTum(data + "/poses_gt.tum"));
         run.ok = true;
@@ -166,7 +238,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
 
 std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
   std::vector<std::string> header = {"metric"};
-  for (const BenchRun& r : runs) header.push_back(r.sequence.name + " " + ModeName(r.mode));
+  for (const BenchRun& r : runs) header.push_back(r.sequence.name + " " + MethodName(r));
   std::vector<std::vector<std::string>> rows;
   auto add = [&](const std::string& name, auto&& cell) {
     std::vector<std::string> row = {name};
@@ -205,13 +277,18 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
     return r.evaluation && r.evaluation->trajectory ? Fmt(r.evaluation->trajectory->ate_rmse, 3)
                                                     : std::string("—");
   });
-  add("time per frame before global BA (ms)",
-      [&](const BenchRun& r) { return Fmt(r.summary.ms_per_frame_before_global_ba, 1); });
+  // SfM has no online pass: its whole time per frame is its "after BA" time.
+  add("time per frame before global BA (ms)", [&](const BenchRun& r) {
+    return r.sfm ? std::string("—") : Fmt(r.summary.ms_per_frame_before_global_ba, 1);
+  });
   add("time per frame after global BA (ms)",
       [&](const BenchRun& r) { return Fmt(r.summary.ms_per_frame_after_global_ba, 1); });
   add("frames per second (whole run)", [&](const BenchRun& r) { return Fmt(r.summary.fps, 1); });
   add("keyframes / frames lost", [&](const BenchRun& r) {
     return fmt::format("{} / {}", r.summary.keyframes, r.summary.frames_lost);
+  });
+  add("frames registered (SfM) / tracked", [&](const BenchRun& r) {
+    return fmt::format("{} / {}", r.summary.frames - r.summary.frames_lost, r.summary.frames);
   });
 
   std::vector<std::vector<std::string>> reg;
@@ -265,7 +342,7 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
       rows);
   out += "\n" + render("Registration and scale", reg);
   for (const BenchRun& r : runs) {
-    if (!r.ok) out += fmt::format("\n{} {} failed: {}", r.sequence.name, ModeName(r.mode), r.error);
+    if (!r.ok) out += fmt::format("\n{} {} failed: {}", r.sequence.name, MethodName(r), r.error);
   }
   return out;
 }
@@ -276,7 +353,7 @@ std::string FormatBenchJson(const std::vector<BenchRun>& runs) {
     nlohmann::json e;
     e["sequence"] = r.sequence.name;
     e["seed"] = r.sequence.seed;
-    e["mode"] = ModeName(r.mode);
+    e["mode"] = MethodName(r);
     e["ok"] = r.ok;
     if (!r.ok) e["error"] = r.error;
     e["run_dir"] = r.run_dir;

@@ -1,7 +1,10 @@
 // The benchmark and the demo (DESIGN §10, issue 8): simulated phantoms with complete ground truth,
 // the full pipeline in RGB and RGB-D mode with the shipped demo models and the simulated robot
 // log, scored by `eval` against the phantom's CT, printed in the layout of the method's Table 1
-// plus a registration table.
+// plus a registration table. Each sequence also gets a structure-from-motion run (COLMAP, issue 9)
+// on the same frames, registered to the same robot log and scored by the same evaluation: the
+// table shows SfM, RGB SLAM and RGB-D SLAM side by side, and "failed" where a run failed (no
+// COLMAP installed, no model, too few frames registered).
 //
 // The benchmark definition (sequences, seeds, lengths) is DefaultBenchSequences(): three CAO and
 // two BPH phantoms and one submerged BPH phantom of 600 frames at 30 fps, fixed seeds that the
@@ -15,6 +18,7 @@
 #include "perseus/eval/evaluate.h"
 #include "perseus/pipeline/fiducials.h"
 #include "perseus/pipeline/pipeline.h"
+#include "perseus/sfm/sfm.h"
 #include "perseus/sim/dataset.h"
 
 namespace perseus::pipeline {
@@ -29,6 +33,10 @@ struct BenchSequence {
 
 std::vector<BenchSequence> DefaultBenchSequences();
 
+// The bench's SfM settings: every 5th frame, sequential matching with an overlap of 5, at most
+// 1,024 SIFT features per frame (matching time grows with its square).
+sfm::SfmOptions BenchSfmOptions();
+
 struct BenchOptions {
   std::vector<BenchSequence> sequences = DefaultBenchSequences();
   std::vector<SlamMode> modes = {SlamMode::kRgb, SlamMode::kRgbd};
@@ -40,27 +48,35 @@ struct BenchOptions {
   sim::Difficulty difficulty = sim::Difficulty::kReal;
   int frames_override = 0;   // > 0: every sequence this long (quick runs)
   PipelineOptions pipeline;  // input/camera/models/robot/out are filled per run
+  // The SfM column: one COLMAP run per sequence before the SLAM runs (input/camera/models/robot/
+  // out are filled per run). BenchSfmOptions() keeps it to about two minutes per 600-frame
+  // sequence on 2 cores.
+  bool sfm = true;
+  sfm::SfmOptions sfm_options = BenchSfmOptions();
   ProgressOptions progress;
   bool Check() const;
 };
 
 struct BenchRun {
   BenchSequence sequence;
-  SlamMode mode = SlamMode::kRgb;
+  SlamMode mode = SlamMode::kRgb;  // SLAM runs
+  bool sfm = false;                // the SfM run of the sequence (mode unused)
   std::string run_dir;
   bool ok = false;
-  std::string error;  // when !ok
-  RunSummary summary;
+  std::string error;            // when !ok
+  RunSummary summary;           // SLAM; for SfM the shared fields (points, times, registration)
+  sfm::SfmSummary sfm_summary;  // SfM only
   std::optional<eval::RunEvaluation> evaluation;
   std::optional<FiducialScale> fiducials;
   double handeye_error_mm = 0, handeye_error_deg = 0;
 };
 
-// Renders (or reuses) each sequence, runs each mode, evaluates. A run that fails is recorded
+// Renders (or reuses) each sequence, runs SfM (unless options.sfm is false) and each mode,
+// evaluates. A run that fails is recorded
 // with its error and the others go on.
 std::vector<BenchRun> RunBench(const BenchOptions& options);
 
-// Table 1 (rows: metrics; columns: sequence × mode) and the registration table.
+// Table 1 (rows: metrics; columns: sequence × method) and the registration table.
 std::string FormatBenchTables(const std::vector<BenchRun>& runs);
 std::string FormatBenchJson(const std::vector<BenchRun>& runs);
 

@@ -320,7 +320,9 @@ SfmSummary RunSfm(const SfmOptions& options) {
   auto run = [&](const std::string& step, std::vector<std::string> args, int64_t total,
                  std::vector<std::string>* lines = nullptr) {
     args.insert(args.begin(), {summary.colmap, step});
-    ProgressReporter progress("sfm " + step, total, options.progress);
+    // Steps without a count (the model conversion) are quick and draw no bar.
+    ProgressReporter progress("sfm " + step, total,
+                              total > 0 ? options.progress : ProgressOptions{nullptr});
     const SubprocessResult r = RunSubprocess(args, log_path, [&](const std::string& line) {
       ParseProgress(line, &progress);
       if (lines) lines->push_back(line);
