@@ -15,7 +15,8 @@ namespace perseus::mapping {
 bool SegmentedMapOptions::Check() const {
   return output_stride >= 1 && guided_radius >= 1 && guided_epsilon > 0 && num_neighbours >= 0 &&
          min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
-         max_relative_depth_difference > 0 && min_inverse_depth >= 0 && max_depth_over_median > 1.0;
+         max_relative_depth_difference > 0 && min_inverse_depth >= 0 &&
+         max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90;
 }
 
 namespace {
@@ -107,6 +108,7 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
     if (!kf.labels.empty()) {
       cv::resize(kf.labels, labels, kf.image.size(), 0, 0, cv::INTER_NEAREST);
     }
+    const double cos_min_parallax = std::cos(options.min_parallax_deg * M_PI / 180.0);
     const int lo = std::max(0, k - options.num_neighbours);
     const int hi = std::min(n - 1, k + options.num_neighbours);
     PointCloud& out = per_kf[k];
@@ -119,6 +121,8 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
         const Vec3 p_cam(d * (u - cam.cx()) / cam.fx(), d * (v - cam.cy()) / cam.fy(), d);
         const Vec3 p_world = kf.world_from_cam * p_cam;
         int agree = 0;
+        double min_cos_parallax = 1.0;  // cosine of the widest agreeing triangulation angle
+        const Vec3 ray_k = (p_world - kf.world_from_cam.translation()).normalized();
         for (int m = lo; m <= hi && options.min_agreeing_views > 0; ++m) {
           if (m == k) continue;
           const Vec3 q = cam_from_world[m] * p_world;
@@ -129,9 +133,17 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
           if (um < 0 || vm < 0 || um >= cm.width() || vm >= cm.height()) continue;
           const float dm = depth[m].at<float>(vm, um);
           if (dm <= 0) continue;
-          if (std::abs(q.z() - dm) <= options.max_relative_depth_difference * dm) ++agree;
+          if (std::abs(q.z() - dm) <= options.max_relative_depth_difference * dm) {
+            ++agree;
+            const Vec3 ray_m = (p_world - keyframes[m].world_from_cam.translation()).normalized();
+            min_cos_parallax = std::min(min_cos_parallax, ray_k.dot(ray_m));
+          }
         }
         if (agree < options.min_agreeing_views) continue;
+        if (options.min_parallax_deg > 0 && options.min_agreeing_views > 0 &&
+            min_cos_parallax > cos_min_parallax) {
+          continue;
+        }
         const cv::Vec3b bgr = kf.image.at<cv::Vec3b>(v, u);
         out.points.push_back(p_world.cast<float>());
         out.colors.push_back(Color8(bgr[2], bgr[1], bgr[0]));

@@ -61,6 +61,11 @@ struct SegmentedMapOptions {
   // is dark and textureless, its inverse depth sits near the clamp and neighbouring keyframes
   // "agree" on it only because relative depth differences vanish far away.
   double max_depth_over_median = 6.0;
+  // A pixel is kept only when some agreeing neighbour sees its point under at least this
+  // triangulation angle (degrees, between the two camera centres): with less parallax its depth
+  // comes from the depth prior (or the monocular smoothness) alone, and the neighbours agree
+  // with it whatever its error. 0 = off.
+  double min_parallax_deg = 0.0;
 
   bool Check() const;
 };

@@ -130,6 +130,20 @@ TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {
   EXPECT_GT(deepest, 100.0f);
 }
 
+// Depth that no neighbour triangulates (the camera barely moved) comes from the prior alone:
+// the parallax test drops it, however well the neighbours agree.
+TEST(SegmentedMap, PointsWithoutParallaxAreDroppedOnRequest) {
+  SegmentedMapOptions o;
+  o.min_parallax_deg = 3.0;  // neighbours 0.3–0.9 apart see the plane 10 away under 1.7–5.1°
+  const size_t wide = BuildSegmentedMap(MakeKeyframes(6), kClasses, o).all.size();
+  EXPECT_GT(wide, 6u * 48 * 48 / 3);
+  std::vector<MapKeyframe> close;
+  for (int i = 0; i < 6; ++i) close.push_back(MakeKeyframe(i, 0.03 * i));
+  EXPECT_EQ(BuildSegmentedMap(close, kClasses, o).all.size(), 0u);
+  o.min_parallax_deg = 0.0;
+  EXPECT_GT(BuildSegmentedMap(close, kClasses, o).all.size(), 6u * 48 * 48 / 2);
+}
+
 TEST(SegmentedMap, DensityFollowsTheOutputStride) {
   SegmentedMapOptions dense;
   dense.output_stride = 1;

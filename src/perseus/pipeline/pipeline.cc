@@ -372,14 +372,19 @@ RunSummary RunPipeline(const PipelineOptions& options) {
 
   // Per-frame tracking time and status.
   const auto& results = slam.frame_results();
+  std::string frames_csv = "frame,t_ns,status,keyframe,flow_px,confident_fraction,ms,reason\n";
   {
     int k = 0;
     for (const auto& [index, t_ns] : frame_t_ns) {
       if (k >= static_cast<int>(results.size())) break;
       const slam::FrameResult& r = results[k++];
       summary.ms_track += r.time_ms;
-      summary.frames_lost += r.status == slam::TrackingStatus::kLost;
+      const bool lost = r.status == slam::TrackingStatus::kLost;
+      summary.frames_lost += lost;
       timing_rows.push_back(fmt::format("{},{},track,{:.4f}\n", index, t_ns, r.time_ms));
+      frames_csv +=
+          fmt::format("{},{},{},{},{:.3f},{:.3f},{:.3f},{}\n", index, t_ns, lost ? "lost" : "ok",
+                      r.keyframe ? 1 : 0, r.flow_px, r.confident_fraction, r.time_ms, r.reason);
     }
   }
   const slam::SlamTiming& st = slam.timing();
@@ -389,7 +394,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.restarts = slam.num_restarts();
   if (summary.frames_lost > 0) {
     summary.warnings.push_back(fmt::format(
-        "{} of {} frames were lost (see timing/summary); "
+        "{} of {} frames were lost (frames.csv says which and why); "
         "tracking {} {} time(s)",
         summary.frames_lost, summary.frames, summary.restarts > 0 ? "restarted" : "recovered",
         std::max(1, summary.restarts)));
@@ -521,6 +526,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     }
   }
   WriteTimingCsv(staging + "/timing.csv", timing_rows);
+  WriteTextFileAtomically(staging + "/frames.csv", frames_csv);
 
   summary.wall_s = wall.ElapsedSeconds();
   summary.fps = summary.frames / std::max(1e-9, summary.wall_s);
@@ -645,7 +651,11 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
             [&](const YAML::Node& n) { o->map.min_agreeing_views = n.as<int>(); }},
            {"num_neighbours", [&](const YAML::Node& n) { o->map.num_neighbours = n.as<int>(); }},
            {"max_relative_depth_difference",
-            [&](const YAML::Node& n) { o->map.max_relative_depth_difference = n.as<double>(); }}});
+            [&](const YAML::Node& n) { o->map.max_relative_depth_difference = n.as<double>(); }},
+           {"max_depth_over_median",
+            [&](const YAML::Node& n) { o->map.max_depth_over_median = n.as<double>(); }},
+           {"min_parallax_deg",
+            [&](const YAML::Node& n) { o->map.min_parallax_deg = n.as<double>(); }}});
   section("registration",
           {{"with_scale", [&](const YAML::Node& n) { o->registration.with_scale = n.as<bool>(); }},
            {"estimate_time_offset",

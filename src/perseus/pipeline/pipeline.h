@@ -17,6 +17,8 @@
 //   registration.yaml                            base_from_slam (4×4 similarity), RMSE, inliers,
 //                                                clock offset (when a robot log is given)
 //   timing.csv                                   frame,t_ns,phase,ms (perseus/eval/timing.h)
+//   frames.csv                                   per frame: status ok/lost, keyframe, motion
+//                                                filter flow, confident share, ms, reason
 //   summary.json                                 every number of the run
 #pragma once
 

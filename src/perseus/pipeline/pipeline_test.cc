@@ -84,7 +84,7 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_GT(s.points, 1000u);
   EXPECT_GT(s.target_points, 0u);
   for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "registration.yaml",
-                        "timing.csv", "summary.json", "keyframes/keyframes.json"}) {
+                        "timing.csv", "frames.csv", "summary.json", "keyframes/keyframes.json"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
   // The trajectory is in the robot base frame, in mm: compare with the truth there.
