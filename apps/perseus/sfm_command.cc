@@ -64,6 +64,9 @@ void AddSfmCommand(CLI::App& app) {
   cmd->add_option("--sift-peak-threshold", o.sift_peak_threshold,
                   "SIFT detection threshold (lower finds more features in faint images)")
       ->capture_default_str();
+  cmd->add_option("--max-features", o.sift_max_features,
+                  "SIFT features kept per frame (matching time grows with its square)")
+      ->capture_default_str();
   cmd->add_option("--min-registered", o.min_registered_fraction,
                   "Fail when fewer than this share of the frames register")
       ->capture_default_str();
