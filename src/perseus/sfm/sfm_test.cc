@@ -57,14 +57,6 @@ class SfmTest : public ::testing::Test {
     sim::WriteDataset(o, *dir_ + "/data");
     sequence_ = new sim::SimulatedSequence(sim::MakeSequence(o));
     colmap_ = new std::string(FindExecutable("colmap"));
-    if (!colmap_->empty()) {
-      summary_ = new std::optional<SfmSummary>();
-      try {
-        *summary_ = RunSfm(Options(*dir_ + "/out"));
-      } catch (const Error& e) {
-        error_ = new std::string(e.what());
-      }
-    }
   }
   static void TearDownTestSuite() {
     std::error_code ec;
@@ -93,11 +85,20 @@ class SfmTest : public ::testing::Test {
     return o;
   }
 
-  // Skips where COLMAP is not installed, except in CI (which installs it).
+  // Runs the real COLMAP once (ctest runs each test in its own process, so only one test
+  // does). Skips where COLMAP is not installed, except in CI (which installs it).
   void RequireColmap() {
     if (colmap_->empty()) {
       if (InCi()) FAIL() << "CI must have COLMAP (scripts/install_deps.sh all installs it)";
       GTEST_SKIP() << "colmap is not installed";
+    }
+    if (summary_ == nullptr) {
+      summary_ = new std::optional<SfmSummary>();
+      try {
+        *summary_ = RunSfm(Options(*dir_ + "/out"));
+      } catch (const Error& e) {
+        error_ = new std::string(e.what());
+      }
     }
     ASSERT_TRUE(error_ == nullptr) << *error_;
     ASSERT_TRUE(summary_->has_value());
@@ -138,7 +139,7 @@ TEST(SfmOptions, DefaultsAreValidOnceTheFoldersAreGiven) {
   EXPECT_THROW(ParseMatcher("vocab"), InputError);
 }
 
-TEST_F(SfmTest, TrajectoryAndCloudMatchTheGroundTruthAfterSim3Alignment) {
+TEST_F(SfmTest, MatchesTheGroundTruthAfterSim3AlignmentAndIsScoredByEval) {
   RequireColmap();
   const SfmSummary& s = **summary_;
   const std::string out = *dir_ + "/out";
@@ -187,11 +188,8 @@ TEST_F(SfmTest, TrajectoryAndCloudMatchTheGroundTruthAfterSim3Alignment) {
       "median cloud-to-CT %.3f mm, %.0f ms per frame\n",
       s.frames_registered, s.frames, s.points, a.rmse, path_mm, a.dst_from_src.scale(),
       d[d.size() / 2], s.ms_per_frame);
-}
 
-TEST_F(SfmTest, TheOutputFolderIsScoredByEvalLikeARun) {
-  RequireColmap();
-  const std::string out = *dir_ + "/out";
+  // The output folder is scored by eval like a SLAM run folder.
   eval::RunInputs in = eval::RunInputsFromFolder("sfm", out);
   in.masks_dir = out + "/gt_masks";
   eval::ReferenceInputs ref_in;
