@@ -24,6 +24,8 @@
 //   timing.csv            per frame: preprocess, segmentation; frame -1: the COLMAP steps, the
 //                         conversion and the rest, so the rows sum to the wall time and the
 //                         "time per frame after global BA" of `perseus eval` is wall time / frames
+//                         (its "before global BA" is only preprocessing and segmentation: SfM
+//                         has no online pass; `perseus bench` prints "—" there)
 //   summary.json          frames, registered frames, unregistered list, points, timings, ...
 //   colmap.log            everything COLMAP printed, with the command lines
 //   colmap/               COLMAP's workspace (images, database, models), only with keep_workspace
