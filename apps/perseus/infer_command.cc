@@ -11,18 +11,17 @@
 // keeps the preprocessed geometry instead (and writes the rectified camera beside the maps).
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "commands.h"
 #include "perseus/camera/calibration_io.h"
 #include "perseus/camera/preprocessor.h"
+#include "perseus/io/frame_source.h"
 #include "perseus/models/depth_estimator.h"
 #include "perseus/models/frame_list.h"
 #include "perseus/models/overlay.h"
@@ -49,80 +48,51 @@ struct InferOptions {
   int max_frames = -1;  // -1: all
 };
 
-// The frames of any supported input, read one at a time.
+// The frames of any supported input: a single image, or any frame source `run` reads (video,
+// image folder, dataset folder, live camera), named like the input's files.
 class FrameReader {
  public:
-  explicit FrameReader(const std::string& input) {
-    if (fs::is_directory(input)) {
-      const bool dataset = fs::is_directory(input + "/rgb");
-      files_ = models::ListImages(dataset ? input + "/rgb" : input);
-      if (dataset && fs::exists(input + "/timestamps.txt")) {
-        std::ifstream ts(input + "/timestamps.txt");
-        int64_t t;
-        while (ts >> t) t_ns_.push_back(t);
-        PERSEUS_CHECK(t_ns_.size() == files_.size(),
-                      "{}/timestamps.txt: expected one t_ns per frame ({}), found {}", input,
-                      files_.size(), t_ns_.size());
-      }
-    } else {
-      CheckFileExists(input, "input");
+  FrameReader(const std::string& input, const FrameSourceOptions& options) {
+    std::error_code ec;
+    if (fs::is_regular_file(input, ec)) {
       const cv::Mat single = cv::imread(input, cv::IMREAD_COLOR);
       if (!single.empty()) {
-        files_ = {input};
-      } else {
-        video_ = std::make_unique<cv::VideoCapture>(input);
-        PERSEUS_CHECK(video_->isOpened(), "input: {} is neither an image nor a readable video",
-                      input);
-        fps_ = video_->get(cv::CAP_PROP_FPS);
+        single_ = single;
+        single_name_ = fs::path(input).stem().string();
+        return;
       }
     }
+    source_ = CreateFrameSource(input, options);
   }
 
   // Returns false at the end.
   bool Next(cv::Mat* image, std::string* name, models::FrameRef* ref) {
-    if (video_) {
-      if (!video_->read(*image) || image->empty()) return false;
-      *name = fmt::format("{:06d}", index_);
-      const double ms = video_->get(cv::CAP_PROP_POS_MSEC);
-      ref->t_ns = ms > 0 || index_ == 0 ? static_cast<int64_t>(ms * 1e6)
-                                        : static_cast<int64_t>(index_ * 1e9 / std::max(fps_, 1.0));
-    } else {
-      if (index_ >= static_cast<int64_t>(files_.size())) return false;
-      const std::string& path = files_[index_];
-      *image = cv::imread(path, cv::IMREAD_COLOR);
-      PERSEUS_CHECK(!image->empty(), "input: cannot read image {}", path);
-      *name = fs::path(path).stem().string();
-      ref->t_ns = t_ns_.empty() ? -1 : t_ns_[index_];
+    if (!source_) {
+      if (single_.empty()) return false;
+      *image = single_;
+      single_.release();
+      *name = single_name_;
+      ref->index = 0;
+      ref->t_ns = -1;
+      return true;
     }
-    ref->index = index_++;
+    Frame f;
+    if (!source_->Next(&f)) return false;
+    *image = f.image;
+    // Files keep their names; video and camera frames are numbered.
+    const bool from_file = fs::path(f.name).has_extension();
+    *name = from_file ? fs::path(f.name).stem().string() : fmt::format("{:06d}", f.index);
+    ref->index = f.index;
+    ref->t_ns = f.t_ns;
     return true;
   }
-  // Number of frames if known (-1 for a video whose length the container does not say).
-  int64_t size() const {
-    if (video_) {
-      const double n = video_->get(cv::CAP_PROP_FRAME_COUNT);
-      return n > 0 ? static_cast<int64_t>(n) : -1;
-    }
-    return static_cast<int64_t>(files_.size());
-  }
-  // A few frames spread over the input, for finding the endoscope circle.
-  std::vector<cv::Mat> Sample(int n) const {
-    std::vector<cv::Mat> images;
-    if (!files_.empty()) {
-      for (int k = 0; k < n && k < static_cast<int>(files_.size()); ++k) {
-        images.push_back(cv::imread(files_[k * files_.size() / std::min<size_t>(n, files_.size())],
-                                    cv::IMREAD_COLOR));
-      }
-    }
-    return images;
-  }
+  // Number of frames before sampling if known (-1 otherwise).
+  int64_t size() const { return source_ ? source_->num_frames() : 1; }
 
  private:
-  std::vector<std::string> files_;
-  std::vector<int64_t> t_ns_;
-  std::unique_ptr<cv::VideoCapture> video_;
-  double fps_ = 30.0;
-  int64_t index_ = 0;
+  cv::Mat single_;
+  std::string single_name_;
+  std::unique_ptr<FrameSource> source_;
 };
 
 void WriteImage(const std::string& path, const cv::Mat& image) {
@@ -144,20 +114,25 @@ void RunInfer(const InferOptions& o) {
   } else {
     depth = models::CreateDepthEstimator(card, model_options);
   }
-  FrameReader reader(o.input);
+  FrameSourceOptions source_options;
+  source_options.every = o.every;
+  source_options.max_frames = o.max_frames;
+  FrameReader reader(o.input, source_options);
 
   std::unique_ptr<Preprocessor> pre;
   if (!o.camera.empty()) {
     const CameraCalibration calib = ReadCameraCalibration(o.camera);
     PreprocessorOptions pre_options;  // the defaults SLAM uses
-    std::vector<cv::Mat> sample = reader.Sample(8);
-    if (sample.empty()) {
-      // A video: look at its first frame only (reopened below by a fresh reader).
-      FrameReader first(o.input);
+    // The endoscope circle from the first frames (a fresh reader; the input is read again).
+    std::vector<cv::Mat> sample;
+    {
+      FrameSourceOptions first_options;
+      first_options.max_frames = 8;
+      FrameReader first(o.input, first_options);
       cv::Mat image;
       std::string name;
       models::FrameRef ref;
-      if (first.Next(&image, &name, &ref)) sample.push_back(image);
+      while (first.Next(&image, &name, &ref)) sample.push_back(image);
     }
     pre_options.circle = models::DetectCircleFromImages(sample);
     pre = std::make_unique<Preprocessor>(*calib.camera, pre_options);
@@ -186,8 +161,6 @@ void RunInfer(const InferOptions& o) {
   int64_t nonfinite = 0, out_of_range = 0;
   double model_s = 0.0;
   while (reader.Next(&raw, &name, &ref)) {
-    if (ref.index % o.every != 0) continue;
-    if (o.max_frames > 0 && frames >= o.max_frames) break;
     cv::Mat image = raw;
     cv::Mat valid;
     if (pre) {
