@@ -5,3 +5,4 @@ perseus_module(NAME pipeline
   PRIVATE_DEPS nlohmann_json::nlohmann_json yaml-cpp opencv_imgproc opencv_imgcodecs)
 
 perseus_test(NAME pipeline SRCS pipeline_test.cc DEPS perseus::pipeline perseus::sim TIMEOUT 600)
+perseus_test(NAME benchmark SRCS benchmark_test.cc DEPS perseus::pipeline nlohmann_json::nlohmann_json)
