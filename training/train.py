@@ -162,6 +162,8 @@ def main():
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--channels", default="8,16,32,64")
     ap.add_argument("--minutes", type=float, default=8.0, help="training time budget")
+    ap.add_argument("--steps", type=int, default=0,
+                    help="train this many optimiser steps (schedule by step; --minutes is then a cap)")
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--crop", type=int, default=96,
                     help="train on random crops of this size (same scale) first: cheaper steps")
@@ -218,22 +220,24 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
     if args.init:
         model.load_state_dict(torch.jit.load(args.init).state_dict())
         print("initialised from", args.init)
+    # channels_last: oneDNN's CPU convolutions run 2-3x faster in NHWC than in NCHW here.
+    model = model.to(memory_format=torch.channels_last)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     budget = args.minutes * 60.0
     start = time.time()
     step, losses = 0, []
     model.train()
-    while time.time() - start < budget:
+    while time.time() - start < budget and (args.steps <= 0 or step < args.steps):
         idx = rng.choice(n, args.batch, replace=False)
-        frac = (time.time() - start) / budget
+        frac = step / args.steps if args.steps > 0 else (time.time() - start) / budget
         bi, bm, bd = img[idx], mask[idx], depth[idx]
         if args.crop < size and frac < 1.0 - args.full_frac:
             y0, x0 = rng.integers(0, size - args.crop + 1, 2)
             sl = (slice(None), slice(y0, y0 + args.crop), slice(x0, x0 + args.crop))
             bi, bm, bd = bi[sl], bm[sl], bd[sl]
         bi, bm, bd = augment(bi, bm, bd, rng, swap_lr=(kind == "bph"))
-        x = normalise(bi)
-        for g in opt.param_groups:  # cosine decay over the time budget
+        x = normalise(bi).contiguous(memory_format=torch.channels_last)
+        for g in opt.param_groups:  # cosine decay over the step (or time) budget
             g["lr"] = args.lr * 0.5 * (1 + np.cos(np.pi * min(frac, 1.0)))
         y = model(x)
         if kind:
@@ -248,6 +252,7 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         if step % 50 == 0:
             print(f"step {step}  {time.time() - start:6.0f} s  loss {np.mean(losses[-50:]):.4f}", flush=True)
     train_s = time.time() - start
+    model = model.to(memory_format=torch.contiguous_format)
     model.eval()
 
     os.makedirs(args.out, exist_ok=True)
@@ -256,8 +261,8 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
 
     return {
         "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} "
-                  f"--minutes {args.minutes} --batch {args.batch} --crop {args.crop} "
-                  f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed}"
+                  f"--minutes {args.minutes} " + (f"--steps {args.steps} " if args.steps > 0 else "") + f"--batch {args.batch} --crop {args.crop} "
+                  f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed} --threads {args.threads}"
                   + (f" --init {os.path.basename(args.init)} (continued)" if args.init else ""),
         "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
                 "(default Preprocessor, 384x384)",
