@@ -643,6 +643,10 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
             [&](const YAML::Node& n) { o->slam.motion_threshold = n.as<double>(); }},
            {"global_ba", [&](const YAML::Node& n) { o->slam.global_ba = n.as<bool>(); }},
            {"prior_weight", [&](const YAML::Node& n) { o->slam.prior_weight = n.as<double>(); }},
+           {"keyframe_confidence",
+            [&](const YAML::Node& n) { o->slam.keyframe_confidence = n.as<double>(); }},
+           {"min_confident_fraction",
+            [&](const YAML::Node& n) { o->slam.min_confident_fraction = n.as<double>(); }},
            {"photometric_weight",
             [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }}});
   section("map",
