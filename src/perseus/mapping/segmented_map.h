@@ -60,12 +60,14 @@ struct SegmentedMapOptions {
   // Pixels deeper than this multiple of their keyframe's median depth are dropped: the far lumen
   // is dark and textureless, its inverse depth sits near the clamp and neighbouring keyframes
   // "agree" on it only because relative depth differences vanish far away.
-  double max_depth_over_median = 6.0;
+  double max_depth_over_median = 2.5;
   // A pixel is kept only when some agreeing neighbour sees its point under at least this
   // triangulation angle (degrees, between the two camera centres): with less parallax its depth
   // comes from the depth prior (or the monocular smoothness) alone, and the neighbours agree
-  // with it whatever its error. 0 = off.
-  double min_parallax_deg = 0.0;
+  // with it whatever its error. 0 = off. (Bench cao-1, RGB-D with the demo models, 3° against
+  // off: one-sided Chamfer 0.53 against 0.61 mm, Hausdorff 5.3 against 6.9 mm, coverage 46
+  // against 56%; bph-1 with the previous depth model: Chamfer 0.96 against 2.39 mm.)
+  double min_parallax_deg = 3.0;
 
   bool Check() const;
 };

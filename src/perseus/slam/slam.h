@@ -39,7 +39,10 @@ struct SlamOptions {
   int tracking_iterations = 3;
   // A frame also becomes a keyframe when its confident fraction against the last keyframe falls
   // below this (appearance changes faster than the flow grows: zoom, light), before it is lost.
-  double keyframe_confidence = 0.35;
+  // At 0.35 the BPH phantoms' keyframes came so late that the next frame could not be tracked
+  // against them (15 frames lost and a restart about every 62 frames); at 0.5 none is lost and
+  // the CAO phantoms, whose correspondences stay confident, are unchanged.
+  double keyframe_confidence = 0.5;
   // A frame whose mean squared image gradient (gray levels² / px² at working resolution) is below
   // this is unusable (black, heavily blurred) and reported lost.
   double min_gradient_energy = 2.0;
