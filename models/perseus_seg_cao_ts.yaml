@@ -21,15 +21,15 @@ output:
     - {name: tumour, color: [255, 60, 60]}
   resize_back: linear
 training:
-  script: "training/train.py --task seg-cao --size 128 --channels 8,16,32,64 --minutes 22.0 --batch 16 --crop 96 --full-frac 0.35 --lr 0.003 --seed 0"
+  script: "training/train.py --task seg-cao --size 128 --channels 8,16,32,64 --minutes 19.0 --batch 16 --crop 96 --full-frac 0.25 --lr 0.002 --seed 0 --threads 1 --init perseus_seg_cao.pt (continued)"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
   train_sets: ["cao_1", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6"]
   train_frames: 600
-  steps: 790
-  train_seconds: 1323
-  final_loss: 0.1343
+  steps: 5966
+  train_seconds: 1140
+  final_loss: 0.034
   architecture: "U-Net, channels [8, 16, 32, 64], 122474 parameters"
 evaluation:
-  test_cao_101: {"frames": 50, "iou_tumour": 0.7844}
-  test_cao_102: {"frames": 50, "iou_tumour": 0.9237}
+  test_cao_101: {"frames": 50, "iou_tumour": 0.9069}
+  test_cao_102: {"frames": 50, "iou_tumour": 0.9133}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"
