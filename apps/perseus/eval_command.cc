@@ -24,6 +24,7 @@ namespace {
 struct EvalArgs {
   eval::RunInputs single{};       // from --map etc.
   std::vector<std::string> runs;  // NAME=DIR
+  bool gt_masks = false;          // --run folders: precision against gt_masks/
   eval::ReferenceInputs reference;
   std::string align = "auto";
   std::string trajectory_align = "sim3";
@@ -52,6 +53,12 @@ void Run(const EvalArgs& a) {
     PERSEUS_CHECK(eq != std::string::npos && eq > 0 && eq + 1 < spec.size(),
                   "--run: expected NAME=DIR, found '{}'", spec);
     runs.push_back(eval::RunInputsFromFolder(spec.substr(0, eq), spec.substr(eq + 1)));
+    if (a.gt_masks) {
+      const std::string gt = spec.substr(eq + 1) + "/gt_masks";
+      PERSEUS_CHECK(std::filesystem::is_directory(gt),
+                    "--gt-masks: {} does not exist (run with --gt-masks DIR to write it)", gt);
+      runs.back().masks_dir = gt;
+    }
   }
   if (!a.single.map_path.empty()) {
     eval::RunInputs r = a.single;
@@ -156,6 +163,9 @@ void AddEvalCommand(CLI::App& app) {
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--masks", a->single.masks_dir, "Keyframe masks folder (NNNNNN.png)")
       ->check(CLI::ExistingDirectory);
+  cmd->add_flag("--gt-masks", a->gt_masks,
+                "--run folders: segmentation precision against their gt_masks/ (ground truth, "
+                "as the bench scores it) instead of the predicted masks/");
   cmd->add_option("--ct", a->reference.ct_path, "CT surface cloud (PLY, mm)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -2,7 +2,7 @@ perseus_module(NAME eval
   SRCS surface_metrics.cc trajectory_metrics.cc segmentation_precision.cc placement.cc timing.cc
        heatmap.cc keyframe_views_io.cc evaluate.cc
   DEPS perseus::registration perseus::io perseus::camera perseus::geometry opencv_core
-  PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs yaml-cpp)
 
 perseus_test(NAME eval
   SRCS surface_metrics_test.cc trajectory_metrics_test.cc segmentation_precision_test.cc

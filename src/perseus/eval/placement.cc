@@ -1,6 +1,9 @@
 #include "perseus/eval/placement.h"
 
 #include <cmath>
+#include <optional>
+
+#include <yaml-cpp/yaml.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -62,10 +65,50 @@ Eigen::MatrixXd ReadMatrix(const cv::FileNode& node, const std::string& where) {
   return out;
 }
 
+// A simulated dataset's meta.yaml (yaml-cpp) is YAML that OpenCV's parser rejects (integer map
+// keys) and keeps base_from_ct under `robot:`: a 4×4 list of rows named `field` at the top level
+// or one level down, read with yaml-cpp. Empty when the file has no such field.
+std::optional<Eigen::Matrix4d> ReadRowsWithYamlCpp(const std::string& path,
+                                                   const std::string& field) {
+  if (field.empty()) return std::nullopt;
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception&) {
+    return std::nullopt;
+  }
+  if (!root.IsMap()) return std::nullopt;
+  YAML::Node node = root[field];
+  if (!node) {
+    for (const auto& kv : root) {
+      if (kv.second.IsMap() && kv.second[field]) {
+        node = kv.second[field];
+        break;
+      }
+    }
+  }
+  if (!node || !node.IsSequence() || node.size() != 4) return std::nullopt;
+  Eigen::Matrix4d m;
+  try {
+    for (int r = 0; r < 4; ++r) {
+      PERSEUS_CHECK(node[r].IsSequence() && node[r].size() == 4,
+                    "{}: field '{}': row {} is not 4 numbers", path, field, r);
+      for (int c = 0; c < 4; ++c) m(r, c) = node[r][c].as<double>();
+    }
+  } catch (const YAML::Exception&) {
+    PERSEUS_THROW_INPUT("{}: field '{}' is not a 4x4 list of numbers", path, field);
+  }
+  return m;
+}
+
 }  // namespace
 
 Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field, bool invert) {
   CheckFileExists(path, "registration file");
+  if (const auto m = ReadRowsWithYamlCpp(path, field)) {
+    const Sim3 T = SimilarityFromMatrix(*m, path + ": field '" + field + "'");
+    return invert ? T.Inverse() : T;
+  }
   // OpenCV's parser wants its "%YAML:1.0" header; files written by yaml-cpp (meta.yaml) lack it.
   std::string text = ReadTextFile(path);
   if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n---\n" + text;
@@ -126,6 +169,7 @@ Sim3 ReadSimilarityYaml(const std::string& path, const std::string& field, bool 
 
 bool YamlHasField(const std::string& path, const std::string& name) {
   try {
+    if (ReadRowsWithYamlCpp(path, name)) return true;
     std::string text = ReadTextFile(path);
     if (text.rfind("%YAML", 0) != 0) text = "%YAML:1.0\n---\n" + text;
     cv::FileStorage fs(

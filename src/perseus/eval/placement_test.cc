@@ -56,6 +56,28 @@ TEST(Placement, ReadsAPlainListOfRowsAndInverts) {
       1e-9);
 }
 
+TEST(Placement, ReadsBaseFromCtNestedInADatasetMetaYaml) {
+  // What the simulator writes: integer map keys (which OpenCV's YAML parser rejects) and
+  // base_from_ct under `robot:`.
+  const std::string path = testing::TempDir() + "/meta.yaml";
+  const Mat4 m = kT.Matrix();
+  std::string rows;
+  for (int r = 0; r < 4; ++r)
+    rows += fmt::format("{}[{:.17g}, {:.17g}, {:.17g}, {:.17g}]", r ? ", " : "", m(r, 0), m(r, 1),
+                        m(r, 2), m(r, 3));
+  WriteTextFileAtomically(path,
+                          "phantom: cao\nlabels:\n  0: wall\n  1: tumour\nrobot:\n  "
+                          "rate_hz: 100\n  base_from_ct: [" +
+                              rows + "]\n");
+  EXPECT_TRUE(YamlHasField(path, "base_from_ct"));
+  EXPECT_LT(
+      (ReadSimilarityYaml(path, "base_from_ct", /*invert=*/true).Matrix() - kT.Inverse().Matrix())
+          .norm(),
+      1e-9);
+  WriteTextFileAtomically(path, "robot:\n  base_from_ct: [[1, 2], [3, 4], [5, 6], [7, 8]]\n");
+  EXPECT_THROW(ReadSimilarityYaml(path, "base_from_ct"), InputError);
+}
+
 TEST(Placement, RejectsWhatIsNotASimilarity) {
   const std::string path = testing::TempDir() + "/registration.yaml";
   Mat4 shear = kT.Matrix();
