@@ -1,10 +1,12 @@
 #include "perseus/models/precomputed.h"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <filesystem>
 #include <numeric>
 
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -152,6 +154,32 @@ const std::string& PrecomputedIndex::Find(const FrameRef& frame) const {
                 "{}: no precomputed result within {} ns of t_ns {} in {} (nearest is {} ns away)",
                 card_.path, card_.timestamp_tolerance_ns, frame.t_ns, card_.model_path, best_dt);
   return files_[best];
+}
+
+ModelCard PrecomputedFolderCard(const std::string& dir, Task task, const std::string& what,
+                                double depth_png_scale_mm) {
+  PERSEUS_CHECK(std::filesystem::is_directory(dir),
+                "{}: {} is neither a model card (.yaml) nor a folder", what, dir);
+  ModelCard card;
+  card.path = dir;
+  card.model_path = dir;
+  card.name = "precomputed " + dir;
+  card.task = task;
+  card.runtime = Runtime::kPrecomputed;
+  card.match = MatchBy::kIndex;
+  card.depth_png_scale_mm = depth_png_scale_mm;
+  card.resize_back = Interpolation::kNearest;
+  if (task == Task::kDepth) {
+    card.output_kind = OutputKind::kDepthMm;
+  } else {
+    card.output_kind = OutputKind::kProbabilities;
+    static const std::array<uint8_t, 3> kPalette[] = {{0, 0, 0},     {255, 64, 64}, {64, 160, 255},
+                                                      {255, 200, 0}, {64, 220, 64}, {220, 64, 255}};
+    for (int k = 0; k < 6; ++k) {
+      card.classes.push_back({k == 0 ? "background" : fmt::format("class_{}", k), kPalette[k]});
+    }
+  }
+  return card;
 }
 
 std::unique_ptr<Segmenter> CreatePrecomputedSegmenter(const ModelCard& card) {

@@ -32,6 +32,13 @@ class PrecomputedIndex {
   std::vector<int64_t> t_ns_;  // sorted, parallel to files_ for timestamp matching
 };
 
+// The card of a plain folder of such results (no card file beside it), matched by index, in the
+// raw frames' geometry (resized back nearest-neighbour). Class names are not known for a folder
+// of label maps: label k is "class_k" (background 0), six classes. Throws InputError
+// ("<what>: <dir> is neither a model card (.yaml) nor a folder") when `dir` is not a folder.
+ModelCard PrecomputedFolderCard(const std::string& dir, Task task, const std::string& what,
+                                double depth_png_scale_mm = 0.01);
+
 std::unique_ptr<Segmenter> CreatePrecomputedSegmenter(const ModelCard& card);
 std::unique_ptr<DepthEstimator> CreatePrecomputedDepthEstimator(const ModelCard& card);
 

@@ -64,33 +64,6 @@ bool IsModelCard(const std::string& path) {
   return ext == ".yaml" || ext == ".yml";
 }
 
-// A card for a folder of precomputed maps in the raw frames' geometry, matched by index.
-models::ModelCard PrecomputedCard(const std::string& dir, models::Task task,
-                                  double depth_png_scale_mm) {
-  PERSEUS_CHECK(fs::is_directory(dir), "run: {} is neither a model card (.yaml) nor a folder", dir);
-  models::ModelCard card;
-  card.path = dir;
-  card.model_path = dir;
-  card.name = "precomputed " + dir;
-  card.task = task;
-  card.runtime = models::Runtime::kPrecomputed;
-  card.match = models::MatchBy::kIndex;
-  card.depth_png_scale_mm = depth_png_scale_mm;
-  card.resize_back = models::Interpolation::kNearest;
-  if (task == models::Task::kDepth) {
-    card.output_kind = models::OutputKind::kDepthMm;
-  } else {
-    card.output_kind = models::OutputKind::kProbabilities;
-    // Class names are not known for a plain folder: label k is "class_k".
-    static const std::array<uint8_t, 3> kPalette[] = {{0, 0, 0},     {255, 64, 64}, {64, 160, 255},
-                                                      {255, 200, 0}, {64, 220, 64}, {220, 64, 255}};
-    for (int k = 0; k < 6; ++k) {
-      card.classes.push_back({k == 0 ? "background" : fmt::format("class_{}", k), kPalette[k]});
-    }
-  }
-  return card;
-}
-
 // depth · scale · (1 + smooth field), the field a coarse 8×8 Gaussian grid upsampled: the
 // low-frequency, per-frame error of a learned depth model.
 cv::Mat CorruptDepth(const cv::Mat& depth, double sigma, double scale, Rng& rng) {
@@ -203,23 +176,6 @@ void WriteTimingCsv(const std::string& path, const std::vector<std::string>& row
   WriteTextFileAtomically(path, text);
 }
 
-// Moves `staging` onto `target`, replacing an older run there.
-void CommitFolder(const std::string& staging, const std::string& target) {
-  std::error_code ec;
-  const fs::path old = fs::path(target).string() + ".old-" + std::to_string(getpid());
-  const bool existed = fs::exists(target);
-  if (existed) {
-    fs::rename(target, old, ec);
-    PERSEUS_CHECK(!ec, "run: cannot replace the output folder {} ({})", target, ec.message());
-  }
-  fs::rename(staging, target, ec);
-  if (ec) {
-    if (existed) fs::rename(old, target);
-    PERSEUS_THROW_INPUT("run: cannot move the results into {} ({})", target, ec.message());
-  }
-  if (existed) fs::remove_all(old, ec);
-}
-
 }  // namespace
 
 RunSummary RunPipeline(const PipelineOptions& options) {
@@ -248,7 +204,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       seg_precomputed = segmenter->card().runtime == models::Runtime::kPrecomputed;
     } else {
       segmenter = models::CreatePrecomputedSegmenter(
-          PrecomputedCard(options.segmentation, models::Task::kSegmentation, 0));
+          models::PrecomputedFolderCard(options.segmentation, models::Task::kSegmentation, "run"));
       seg_precomputed = true;
     }
   }
@@ -259,8 +215,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       depth = models::LoadDepthEstimator(options.depth, model_options);
       depth_precomputed = depth->card().runtime == models::Runtime::kPrecomputed;
     } else {
-      depth = models::CreatePrecomputedDepthEstimator(
-          PrecomputedCard(options.depth, models::Task::kDepth, options.depth_png_scale_mm));
+      depth = models::CreatePrecomputedDepthEstimator(models::PrecomputedFolderCard(
+          options.depth, models::Task::kDepth, "run", options.depth_png_scale_mm));
       depth_precomputed = true;
     }
   }
@@ -275,21 +231,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   }
 
   // Staging folder beside the output: an interrupted run leaves only this behind.
-  const fs::path out = fs::absolute(options.out_dir);
-  EnsureWritableDirectory(out.parent_path().string());
-  const std::string staging =
-      (out.parent_path() / (out.filename().string() + ".partial-" + std::to_string(getpid())))
-          .string();
-  fs::remove_all(staging);
-  EnsureWritableDirectory(staging);
-  struct StagingGuard {
-    std::string dir;
-    bool keep = false;
-    ~StagingGuard() {
-      std::error_code ec;
-      if (!keep) fs::remove_all(dir, ec);
-    }
-  } guard{staging};
+  StagedFolder output(options.out_dir, "run");
+  const std::string& staging = output.path();
 
   // --- Preprocessing: circle from the first frame unless given.
   Frame first;
@@ -469,14 +412,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     std::vector<StampedPose> poses = trajectory.poses();
     for (auto& p : poses) p.pose = out_from_slam.TransformPose(p.pose);
     trajectory = Trajectory(std::move(poses));
-    const auto& reg = summary.registration;
-    WriteTransformYaml(staging + "/registration.yaml", "base_from_slam", out_from_slam.Matrix(),
-                       {{"scale", out_from_slam.scale()},
-                        {"position_rmse_mm", reg.position_rmse_mm},
-                        {"rotation_rmse_deg", reg.rotation_rmse_deg},
-                        {"inliers", reg.num_inliers},
-                        {"pairs", reg.num_pairs},
-                        {"time_offset_s", reg.time_offset_ns * 1e-9}});
+    registration::WriteRegistrationYaml(staging + "/registration.yaml", summary.registration);
   }
   summary.points = map.all.size();
   summary.target_points = map.target.size();
@@ -535,7 +471,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.ms_per_frame_before_global_ba = online_ms / std::max(1, summary.frames);
   summary.ms_per_frame_after_global_ba =
       (online_ms + st.global_ba_s * 1e3) / std::max(1, summary.frames);
-  summary.out_dir = out.string();
+  summary.out_dir = output.target();
 
   nlohmann::json j;
   j["frames"] = summary.frames;
@@ -574,8 +510,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["warnings"] = summary.warnings;
   WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
 
-  CommitFolder(staging, out.string());
-  guard.keep = true;  // renamed: nothing left to clean
+  output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
   return summary;
 }

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include "perseus/io/transform_io.h"
 #include "perseus/util/check.h"
 
 namespace perseus::registration {
@@ -194,6 +195,16 @@ TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam, const Traject
       search(0, options.max_time_offset_ns, options.time_offset_step_ns);
   const int64_t fine_step = std::max<int64_t>(1, options.time_offset_step_ns / 10);
   return search(coarse.time_offset_ns, options.time_offset_step_ns, fine_step);
+}
+
+void WriteRegistrationYaml(const std::string& path, const TrajectoryAlignment& a) {
+  WriteTransformYaml(path, "base_from_slam", a.base_from_slam.Matrix(),
+                     {{"scale", a.base_from_slam.scale()},
+                      {"position_rmse_mm", a.position_rmse_mm},
+                      {"rotation_rmse_deg", a.rotation_rmse_deg},
+                      {"inliers", a.num_inliers},
+                      {"pairs", a.num_pairs},
+                      {"time_offset_s", a.time_offset_ns * 1e-9}});
 }
 
 }  // namespace perseus::registration

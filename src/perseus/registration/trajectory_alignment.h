@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "perseus/geometry/sim3.h"
@@ -58,5 +59,9 @@ TrajectoryAlignment AlignPoses(const std::vector<SE3>& src_world_from_cam,
 TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam_world_from_cam,
                                            const Trajectory& base_from_ee, const SE3& ee_from_cam,
                                            const TrajectoryAlignmentOptions& options = {});
+
+// registration.yaml of a run folder: base_from_slam (4×4 similarity) with its scale, position
+// and rotation RMSE, inliers / pairs and the clock offset (what `perseus eval` reads).
+void WriteRegistrationYaml(const std::string& path, const TrajectoryAlignment& alignment);
 
 }  // namespace perseus::registration

@@ -100,55 +100,6 @@ bool IsModelCard(const std::string& path) {
   return ext == ".yaml" || ext == ".yml";
 }
 
-// A card for a folder of label maps in the raw frames' geometry (as `perseus run` builds one):
-// class k is "class_k", background 0.
-models::ModelCard PrecomputedSegmentationCard(const std::string& dir) {
-  PERSEUS_CHECK(fs::is_directory(dir), "sfm: --seg {} is neither a model card (.yaml) nor a folder",
-                dir);
-  models::ModelCard card;
-  card.path = dir;
-  card.model_path = dir;
-  card.name = "precomputed " + dir;
-  card.task = models::Task::kSegmentation;
-  card.runtime = models::Runtime::kPrecomputed;
-  card.match = models::MatchBy::kIndex;
-  card.output_kind = models::OutputKind::kProbabilities;
-  card.resize_back = models::Interpolation::kNearest;
-  static const std::array<uint8_t, 3> kPalette[] = {{0, 0, 0},     {255, 64, 64}, {64, 160, 255},
-                                                    {255, 200, 0}, {64, 220, 64}, {220, 64, 255}};
-  for (int k = 0; k < 6; ++k) {
-    card.classes.push_back({k == 0 ? "background" : fmt::format("class_{}", k), kPalette[k]});
-  }
-  return card;
-}
-
-// Removes the staging folder unless it was renamed into place.
-struct StagingGuard {
-  std::string dir;
-  bool keep = false;
-  ~StagingGuard() {
-    std::error_code ec;
-    if (!keep) fs::remove_all(dir, ec);
-  }
-};
-
-// Moves `staging` onto `target`, replacing an older folder there.
-void CommitFolder(const std::string& staging, const std::string& target) {
-  std::error_code ec;
-  const fs::path old = target + ".old-" + std::to_string(getpid());
-  const bool existed = fs::exists(target);
-  if (existed) {
-    fs::rename(target, old, ec);
-    PERSEUS_CHECK(!ec, "sfm: cannot replace the output folder {} ({})", target, ec.message());
-  }
-  fs::rename(staging, target, ec);
-  if (ec) {
-    if (existed) fs::rename(old, target);
-    PERSEUS_THROW_INPUT("sfm: cannot move the results into {} ({})", target, ec.message());
-  }
-  if (existed) fs::remove_all(old, ec);
-}
-
 // Progress from COLMAP's output lines: "Processed file [i/N]" (features), "Matching image [i/N]"
 // (sequential), "Matching block [i/M, j/M]" (exhaustive), "Registering image #id (n)" (mapper).
 void ParseProgress(const std::string& line, ProgressReporter* progress) {
@@ -196,8 +147,8 @@ SfmSummary RunSfm(const SfmOptions& options) {
           models::LoadSegmenter(options.segmentation, models::ModelOptions{options.model_threads});
       seg_precomputed = segmenter->card().runtime == models::Runtime::kPrecomputed;
     } else {
-      segmenter =
-          models::CreatePrecomputedSegmenter(PrecomputedSegmentationCard(options.segmentation));
+      segmenter = models::CreatePrecomputedSegmenter(models::PrecomputedFolderCard(
+          options.segmentation, models::Task::kSegmentation, "sfm: --seg"));
       seg_precomputed = true;
     }
   }
@@ -214,20 +165,14 @@ SfmSummary RunSfm(const SfmOptions& options) {
   if (!options.gt_masks.empty()) gt_mask_files = ListImages(options.gt_masks);
 
   // Staging folder beside the output; COLMAP's workspace inside it.
-  const fs::path out = fs::absolute(options.out_dir);
-  EnsureWritableDirectory(out.parent_path().string());
-  const std::string staging =
-      (out.parent_path() / (out.filename().string() + ".partial-" + std::to_string(getpid())))
-          .string();
-  fs::remove_all(staging);
-  EnsureWritableDirectory(staging);
-  StagingGuard guard{staging};
+  StagedFolder output(options.out_dir, "sfm");
+  const std::string& staging = output.path();
   const std::string work = staging + "/colmap";
   const std::string image_dir = work + "/images";
   const std::string mask_dir = work + "/masks";
   EnsureWritableDirectory(image_dir);
   const std::string log_path = staging + "/colmap.log";
-  const std::string failed_log = out.string() + ".colmap.log";
+  const std::string failed_log = output.target() + ".colmap.log";
   std::error_code ec;
   fs::remove(failed_log, ec);
 
@@ -524,14 +469,7 @@ SfmSummary RunSfm(const SfmOptions& options) {
     for (auto& p : poses) p.pose = out_from_colmap.TransformPose(p.pose);
     trajectory = Trajectory(std::move(poses));
     for (auto& r : registered) r.world_from_cam = out_from_colmap.TransformPose(r.world_from_cam);
-    const auto& reg = summary.registration;
-    WriteTransformYaml(staging + "/registration.yaml", "base_from_slam", out_from_colmap.Matrix(),
-                       {{"scale", out_from_colmap.scale()},
-                        {"position_rmse_mm", reg.position_rmse_mm},
-                        {"rotation_rmse_deg", reg.rotation_rmse_deg},
-                        {"inliers", reg.num_inliers},
-                        {"pairs", reg.num_pairs},
-                        {"time_offset_s", reg.time_offset_ns * 1e-9}});
+    registration::WriteRegistrationYaml(staging + "/registration.yaml", summary.registration);
   }
   summary.points = map.all.size();
   summary.target_points = map.target.size();
@@ -619,7 +557,7 @@ SfmSummary RunSfm(const SfmOptions& options) {
     text += fmt::format("-1,0,other,{:.4f}\n", std::max(0.0, summary.wall_s - known) * 1e3);
     WriteTextFileAtomically(staging + "/timing.csv", text);
   }
-  summary.out_dir = out.string();
+  summary.out_dir = output.target();
 
   nlohmann::json j;
   j["method"] = "SfM (COLMAP)";
@@ -668,8 +606,7 @@ SfmSummary RunSfm(const SfmOptions& options) {
   WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
 
   if (!options.keep_workspace) fs::remove_all(work, ec);
-  CommitFolder(staging, out.string());
-  guard.keep = true;
+  output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
   return summary;
 }

@@ -73,6 +73,44 @@ void EnsureWritableDirectory(const std::string& path) {
   }
 }
 
+StagedFolder::StagedFolder(const std::string& target, const std::string& what) : what_(what) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::absolute(target).lexically_normal();
+  const fs::path t = out.filename().empty() ? out.parent_path() : out;
+  target_ = t.string();
+  EnsureWritableDirectory(t.parent_path().string());
+  staging_ = target_ + ".partial-" + std::to_string(::getpid());
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  EnsureWritableDirectory(staging_);
+}
+
+StagedFolder::~StagedFolder() {
+  if (committed_) return;
+  std::error_code ec;
+  std::filesystem::remove_all(staging_, ec);
+}
+
+void StagedFolder::Commit() {
+  namespace fs = std::filesystem;
+  PERSEUS_REQUIRE(!committed_);
+  std::error_code ec;
+  const std::string old = target_ + ".old-" + std::to_string(::getpid());
+  const bool existed = fs::exists(target_);
+  if (existed) {
+    fs::rename(target_, old, ec);
+    PERSEUS_CHECK(!ec, "{}: cannot replace the output folder {} ({})", what_, target_,
+                  ec.message());
+  }
+  fs::rename(staging_, target_, ec);
+  if (ec) {
+    if (existed) fs::rename(old, target_);
+    PERSEUS_THROW_INPUT("{}: cannot move the results into {} ({})", what_, target_, ec.message());
+  }
+  committed_ = true;
+  if (existed) fs::remove_all(old, ec);
+}
+
 bool NaturalLess(const std::string& a, const std::string& b) {
   size_t i = 0, j = 0;
   while (i < a.size() && j < b.size()) {

@@ -26,6 +26,27 @@ void CheckFileExists(const std::string& path, const std::string& what);
 // not writable.
 void EnsureWritableDirectory(const std::string& path);
 
+// An output folder written atomically: everything goes into a staging folder beside `target`
+// (`<target>.partial-<pid>`, created empty), and Commit() renames it onto `target`, replacing an
+// older folder there. Destroyed uncommitted (an error, an exception), the staging folder is
+// removed, so an interrupted run leaves no half-written output. `what` prefixes the errors
+// ("run", "sfm").
+class StagedFolder {
+ public:
+  StagedFolder(const std::string& target, const std::string& what);
+  ~StagedFolder();
+  StagedFolder(const StagedFolder&) = delete;
+  StagedFolder& operator=(const StagedFolder&) = delete;
+
+  const std::string& path() const { return staging_; }   // write here
+  const std::string& target() const { return target_; }  // absolute
+  void Commit();
+
+ private:
+  std::string target_, staging_, what_;
+  bool committed_ = false;
+};
+
 // Sorts strings in natural order ("frame2" < "frame10").
 bool NaturalLess(const std::string& a, const std::string& b);
 

@@ -40,6 +40,30 @@ TEST(FileUtil, MissingFileErrorNamesPath) {
   }
 }
 
+TEST(FileUtil, StagedFolderReplacesTheTargetOnlyWhenCommitted) {
+  namespace fs = std::filesystem;
+  const std::string target = testing::TempDir() + "/out";
+  fs::create_directories(target);
+  std::ofstream(target + "/old.txt") << "old";
+  {
+    StagedFolder staged(target, "test");
+    std::ofstream(staged.path() + "/new.txt") << "new";
+    EXPECT_TRUE(fs::exists(staged.path()));
+  }  // not committed: the staging folder goes, the old output stays
+  EXPECT_TRUE(fs::exists(target + "/old.txt"));
+  for (const auto& e : fs::directory_iterator(testing::TempDir())) {
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+  }
+  {
+    StagedFolder staged(target + "/", "test");
+    EXPECT_EQ(staged.target(), fs::absolute(target).lexically_normal().string());
+    std::ofstream(staged.path() + "/new.txt") << "new";
+    staged.Commit();
+  }
+  EXPECT_TRUE(fs::exists(target + "/new.txt"));
+  EXPECT_FALSE(fs::exists(target + "/old.txt"));
+}
+
 TEST(FileUtil, NaturalOrder) {
   std::vector<std::string> names = {"f10.png", "f2.png", "f1.png", "f02.png", "a.png"};
   std::sort(names.begin(), names.end(), NaturalLess);
