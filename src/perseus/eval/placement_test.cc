@@ -40,14 +40,20 @@ TEST(Placement, ReadsScaleRotationTranslationFields) {
   EXPECT_LT((T.Matrix() - kT.Matrix()).norm(), 1e-6);
 }
 
-TEST(Placement, ReadsAPlainListOfRowsAndInverts) {
-  // meta.yaml of a simulated dataset (yaml-cpp, no OpenCV header): base_from_ct as rows.
-  const std::string path = testing::TempDir() + "/meta.yaml";
-  const Mat4 m = kT.Matrix();
+// A 4×4 matrix as a YAML flow list of rows, as yaml-cpp writes meta.yaml.
+std::string YamlRows(const Mat4& m) {
   std::string rows;
   for (int r = 0; r < 4; ++r)
     rows += fmt::format("{}[{:.17g}, {:.17g}, {:.17g}, {:.17g}]", r ? ", " : "", m(r, 0), m(r, 1),
                         m(r, 2), m(r, 3));
+  return rows;
+}
+
+TEST(Placement, ReadsAPlainListOfRowsAndInverts) {
+  // meta.yaml of a simulated dataset (yaml-cpp, no OpenCV header): base_from_ct as rows.
+  const std::string path = testing::TempDir() + "/meta.yaml";
+  const Mat4 m = kT.Matrix();
+  const std::string rows = YamlRows(m);
   WriteTextFileAtomically(path, "phantom: cao\nseed: 1\nbase_from_ct: [" + rows + "]\n");
   EXPECT_LT((ReadSimilarityYaml(path, "base_from_ct").Matrix() - m).norm(), 1e-9);
   EXPECT_LT(
@@ -61,10 +67,7 @@ TEST(Placement, ReadsBaseFromCtNestedInADatasetMetaYaml) {
   // base_from_ct under `robot:`.
   const std::string path = testing::TempDir() + "/meta.yaml";
   const Mat4 m = kT.Matrix();
-  std::string rows;
-  for (int r = 0; r < 4; ++r)
-    rows += fmt::format("{}[{:.17g}, {:.17g}, {:.17g}, {:.17g}]", r ? ", " : "", m(r, 0), m(r, 1),
-                        m(r, 2), m(r, 3));
+  const std::string rows = YamlRows(m);
   WriteTextFileAtomically(path,
                           "phantom: cao\nlabels:\n  0: wall\n  1: tumour\nrobot:\n  "
                           "rate_hz: 100\n  base_from_ct: [" +
