@@ -10,7 +10,6 @@
 #include <map>
 #include <optional>
 #include <thread>
-#include <tuple>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -76,11 +75,15 @@ cv::Mat CorruptDepth(const cv::Mat& depth, double sigma, double scale, Rng& rng)
   return out;
 }
 
-// Median relative error of the keyframes' grid depth against ground truth (raw geometry,
-// preprocessed like the frames), after the median ratio when the run has no metric scale.
-std::pair<double, double> KeyframeDepthError(const std::vector<slam::KeyframeResult>& kfs,
-                                             const std::string& gt_dir, const Preprocessor& pre,
-                                             int stride, bool align_scale) {
+// The keyframes' grid depth against ground truth (raw geometry, preprocessed like the frames).
+struct DepthError {
+  double as_is = std::nan("");        // median relative error of the depth as estimated
+  double after_scale = std::nan("");  // the same after the median ratio gt / estimate
+  double scale = 1.0;                 // that median ratio
+};
+
+DepthError KeyframeDepthError(const std::vector<slam::KeyframeResult>& kfs,
+                              const std::string& gt_dir, const Preprocessor& pre, int stride) {
   const std::vector<std::string> files = ListImages(gt_dir);
   std::vector<double> est, gt;
   for (const auto& kf : kfs) {
@@ -100,15 +103,23 @@ std::pair<double, double> KeyframeDepthError(const std::vector<slam::KeyframeRes
       }
     }
   }
-  if (est.empty()) return {std::nan(""), 1.0};
+  DepthError out;
+  if (est.empty()) return out;
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  auto median_error = [&](double s) {
+    std::vector<double> err(est.size());
+    for (size_t k = 0; k < est.size(); ++k) err[k] = std::abs(est[k] * s - gt[k]) / gt[k];
+    return median(std::move(err));
+  };
   std::vector<double> ratio(est.size());
   for (size_t k = 0; k < est.size(); ++k) ratio[k] = gt[k] / est[k];
-  std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
-  const double s = align_scale ? ratio[ratio.size() / 2] : 1.0;
-  std::vector<double> err(est.size());
-  for (size_t k = 0; k < est.size(); ++k) err[k] = std::abs(est[k] * s - gt[k]) / gt[k];
-  std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
-  return {err[err.size() / 2], s};
+  out.scale = median(std::move(ratio));
+  out.as_is = median_error(1.0);
+  out.after_scale = median_error(out.scale);
+  return out;
 }
 
 // One frame after capture, preprocessing and depth inference.
@@ -354,8 +365,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   PERSEUS_CHECK(!kfs.empty(), "run: SLAM produced no keyframes from {} frames ({} lost)",
                 summary.frames, summary.frames_lost);
   if (!options.gt_depth.empty()) {
-    std::tie(summary.keyframe_depth_error, summary.depth_error_scale) =
-        KeyframeDepthError(kfs, options.gt_depth, pre, options.slam.stride, !slam.metric());
+    const DepthError e = KeyframeDepthError(kfs, options.gt_depth, pre, options.slam.stride);
+    summary.keyframe_depth_error = slam.metric() ? e.as_is : e.after_scale;
+    summary.keyframe_depth_error_after_scale = e.after_scale;
+    summary.depth_error_scale = e.scale;
   }
   std::vector<mapping::MapKeyframe> map_kfs(kfs.size());
   for (size_t k = 0; k < kfs.size(); ++k) {
@@ -486,6 +499,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["ms_per_frame_after_global_ba"] = summary.ms_per_frame_after_global_ba;
   if (std::isfinite(summary.keyframe_depth_error)) {
     j["keyframe_depth_median_relative_error"] = summary.keyframe_depth_error;
+    j["keyframe_depth_median_relative_error_after_scale"] =
+        summary.keyframe_depth_error_after_scale;
     j["keyframe_depth_error_scale"] = summary.depth_error_scale;
   }
   j["global_ba_s"] = summary.global_ba_s;
@@ -583,7 +598,22 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"min_confident_fraction",
             [&](const YAML::Node& n) { o->slam.min_confident_fraction = n.as<double>(); }},
            {"photometric_weight",
-            [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }}});
+            [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }},
+           {"proximity_distance",
+            [&](const YAML::Node& n) { o->slam.proximity_distance = n.as<double>(); }},
+           {"max_new_edge_pairs",
+            [&](const YAML::Node& n) { o->slam.max_new_edge_pairs = n.as<int>(); }},
+           {"updates_per_keyframe",
+            [&](const YAML::Node& n) { o->slam.updates_per_keyframe = n.as<int>(); }},
+           {"backend_proximity_distance",
+            [&](const YAML::Node& n) { o->slam.backend_proximity_distance = n.as<double>(); }},
+           {"backend_edges_per_keyframe",
+            [&](const YAML::Node& n) { o->slam.backend_edges_per_keyframe = n.as<int>(); }},
+           {"backend_suppression_radius",
+            [&](const YAML::Node& n) { o->slam.backend_suppression_radius = n.as<int>(); }},
+           {"backend_rounds", [&](const YAML::Node& n) { o->slam.backend_rounds = n.as<int>(); }},
+           {"backend_ba_iterations",
+            [&](const YAML::Node& n) { o->slam.backend_ba_iterations = n.as<int>(); }}});
   section("map",
           {{"output_stride", [&](const YAML::Node& n) { o->map.output_stride = n.as<int>(); }},
            {"min_agreeing_views",
@@ -621,6 +651,11 @@ std::string FormatRunSummary(const RunSummary& s) {
   if (std::isfinite(s.keyframe_depth_error)) {
     row("keyframe depth error (median rel.)",
         fmt::format("{:.2f} %", 100 * s.keyframe_depth_error));
+    if (s.metric) {
+      row("  after one global scale (gt / map)",
+          fmt::format("{:.2f} % (x{:.4f})", 100 * s.keyframe_depth_error_after_scale,
+                      s.depth_error_scale));
+    }
   }
   if (s.frames > 0) {
     row("  preprocess / depth / track (per frame)",

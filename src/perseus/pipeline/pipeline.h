@@ -103,9 +103,12 @@ struct RunSummary {
   double ms_per_frame_after_global_ba = 0;   // including the global BA
   double global_ba_s = 0;
   double ms_preprocess = 0, ms_depth = 0, ms_track = 0, ms_segmentation = 0, ms_mapping = 0;
-  // Median relative error of the keyframes' grid depth against gt_depth (NaN without it); in
-  // arbitrary-scale runs after dividing out the median ratio (depth_error_scale).
+  // Median relative error of the keyframes' grid depth against gt_depth (NaN without it): as
+  // estimated in metric runs, after the median ratio gt / estimate (depth_error_scale) in
+  // arbitrary-scale runs. keyframe_depth_error_after_scale is always after that ratio: in RGB-D
+  // mode it separates the shape of the depth from the scale the map took from its prior.
   double keyframe_depth_error = std::nan("");
+  double keyframe_depth_error_after_scale = std::nan("");
   double depth_error_scale = 1.0;
   int depth_invalid_frames = 0;  // frames whose depth prior was mostly invalid and was dropped
   bool metric = false;           // map in mm (RGB-D prior or robot registration)

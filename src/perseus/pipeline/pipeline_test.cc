@@ -76,8 +76,15 @@ sim::SimulatedSequence* PipelineTest::sequence_ = nullptr;
 
 TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   const std::string out = testing::TempDir() + "/run";
-  const RunSummary s = RunPipeline(Options(out));
+  PipelineOptions o = Options(out);
+  o.gt_depth = *dir_ + "/data/depth";
+  const RunSummary s = RunPipeline(o);
   EXPECT_EQ(s.frames, 90);
+  // The keyframes' depth against the truth: the prior is the (uncorrupted) ground truth, so the
+  // map keeps its scale and its depth is close both as estimated and after one global scale.
+  EXPECT_LT(s.keyframe_depth_error, 0.05);
+  EXPECT_LT(s.keyframe_depth_error_after_scale, 0.05);
+  EXPECT_NEAR(s.depth_error_scale, 1.0, 0.03);
   EXPECT_GE(s.keyframes, 4);
   EXPECT_LE(s.frames_lost, 2);
   EXPECT_TRUE(s.registered);
@@ -118,6 +125,20 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   }
   std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
   EXPECT_LT(d[d.size() / 2], 1.0) << "median distance of map points to the CT surface (mm)";
+}
+
+TEST_F(PipelineTest, KeyframeDepthErrorSeparatesShapeFromThePriorsScale) {
+  // A prior 6% too deep: the map takes the prior's scale (RGB-D), so its depth is about 6% off
+  // as estimated, and the error after one global scale shows the shape alone.
+  PipelineOptions o = Options(testing::TempDir() + "/scaled");
+  o.gt_depth = *dir_ + "/data/depth";
+  o.prior_scale = 1.06;
+  o.robot_log.clear();
+  o.handeye.clear();
+  const RunSummary s = RunPipeline(o);
+  EXPECT_NEAR(s.keyframe_depth_error, 0.06, 0.02);
+  EXPECT_LT(s.keyframe_depth_error_after_scale, 0.03);
+  EXPECT_NEAR(s.depth_error_scale, 1.0 / 1.06, 0.02);
 }
 
 TEST_F(PipelineTest, ThreadedAndSequentialRunsGiveTheSameMap) {
@@ -247,6 +268,53 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   EXPECT_LT(s.registration.position_rmse_mm, 1.0);
   const PointCloud map = ReadPly(o.out_dir + "/map.ply");
   for (const Eigen::Vector3f& p : map.points) ASSERT_TRUE(p.allFinite());
+}
+
+TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
+  const std::string path = testing::TempDir() + "/run.yaml";
+  WriteTextFileAtomically(
+      path,
+      "run: {mode: rgbd, threaded: true}\n"
+      "preprocess: {size: 256}\n"
+      "slam: {window: 30, photometric_weight: 0.01, backend_proximity_distance: 40,\n"
+      "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3}\n"
+      "map: {min_parallax_deg: 2.5}\n");
+  PipelineOptions o;
+  const PipelineOptions defaults;
+  ApplyRunConfig(path, &o);
+  EXPECT_EQ(o.mode, SlamMode::kRgbd);
+  EXPECT_TRUE(o.threaded);
+  EXPECT_EQ(o.preprocess.output_width, 256);
+  EXPECT_EQ(o.slam.window, 30);
+  EXPECT_DOUBLE_EQ(o.slam.photometric_weight, 0.01);
+  EXPECT_DOUBLE_EQ(o.slam.backend_proximity_distance, 40.0);
+  EXPECT_EQ(o.slam.backend_edges_per_keyframe, 12);
+  EXPECT_EQ(o.slam.backend_rounds, 5);
+  EXPECT_EQ(o.slam.updates_per_keyframe, 3);
+  EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
+  EXPECT_DOUBLE_EQ(o.slam.motion_threshold, defaults.slam.motion_threshold);
+  EXPECT_EQ(o.slam.backend_ba_iterations, defaults.slam.backend_ba_iterations);
+}
+
+TEST(RunConfig, MistakesNameTheFileAndTheKey) {
+  const std::string path = testing::TempDir() + "/bad.yaml";
+  auto error_of = [&](const std::string& text) {
+    WriteTextFileAtomically(path, text);
+    PipelineOptions o;
+    try {
+      ApplyRunConfig(path, &o);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error_of("slam: {windw: 3}\n"),
+              ::testing::AllOf(HasSubstr(path), HasSubstr("unknown key 'slam.windw'")));
+  EXPECT_THAT(error_of("slam: {window: many}\n"),
+              HasSubstr("'slam.window' has a value of the wrong type"));
+  EXPECT_THAT(error_of("slams: {window: 3}\n"), HasSubstr("unknown section 'slams'"));
+  EXPECT_THAT(error_of("run: {mode: stereo}\n"), HasSubstr("run.mode: expected rgb or rgbd"));
+  EXPECT_THAT(error_of("slam: [1, 2\n"), HasSubstr("not valid YAML"));
 }
 
 }  // namespace

@@ -601,6 +601,8 @@ class Slam::Impl {
         AddEdgePair(seg[i]->id, seg[j]->id);
         ++pairs;
       }
+      PERSEUS_LOG_DEBUG("slam: global BA of segment {}: {} keyframes, {} edge pairs ({} added)", s,
+                        n, pairs, chosen.size());
       std::map<int64_t, int> slot;
       for (int k = 0; k < n; ++k) slot[seg[k]->id] = k;
       for (int round = 0; round < opt_.backend_rounds; ++round) {
