@@ -283,6 +283,8 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
   });
   add("time per frame after global BA (ms)",
       [&](const BenchRun& r) { return Fmt(r.summary.ms_per_frame_after_global_ba, 1); });
+  add("frames per second (live, streaming)",
+      [&](const BenchRun& r) { return r.sfm ? std::string("—") : Fmt(r.summary.live_fps, 1); });
   add("frames per second (whole run)", [&](const BenchRun& r) { return Fmt(r.summary.fps, 1); });
   add("keyframes / frames lost", [&](const BenchRun& r) {
     return fmt::format("{} / {}", r.summary.keyframes, r.summary.frames_lost);

@@ -292,6 +292,9 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     progress.Increment();
   };
 
+  // The streaming phase: every frame read, preprocessed, given its depth prior and tracked
+  // (with --threaded the first three overlap the tracking). Its rate is the live frame rate.
+  Stopwatch streaming;
   if (!options.threaded) {
     consume(stages.Prepare(first));
     Frame f;
@@ -321,6 +324,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     producer.join();
     if (producer_error) std::rethrow_exception(producer_error);
   }
+  summary.live_fps = summary.frames / std::max(1e-9, streaming.ElapsedSeconds());
   progress.Finish("global BA ...");
   slam.Finish();
 
@@ -495,6 +499,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["target_points"] = summary.target_points;
   j["wall_s"] = summary.wall_s;
   j["fps"] = summary.fps;
+  j["live_fps"] = summary.live_fps;
   j["ms_per_frame_before_global_ba"] = summary.ms_per_frame_before_global_ba;
   j["ms_per_frame_after_global_ba"] = summary.ms_per_frame_after_global_ba;
   if (std::isfinite(summary.keyframe_depth_error)) {
@@ -644,6 +649,7 @@ std::string FormatRunSummary(const RunSummary& s) {
   row("keyframes", fmt::format("{}", s.keyframes));
   row("points / target points", fmt::format("{} / {}", s.points, s.target_points));
   row("map frame", s.frame);
+  row("frames per second (live, streaming)", fmt::format("{:.1f}", s.live_fps));
   row("frames per second (whole run)", fmt::format("{:.1f}", s.fps));
   row("time per frame before global BA", fmt::format("{:.1f} ms", s.ms_per_frame_before_global_ba));
   row("time per frame after global BA", fmt::format("{:.1f} ms", s.ms_per_frame_after_global_ba));

@@ -98,7 +98,11 @@ struct RunSummary {
   size_t points = 0;
   size_t target_points = 0;
   double wall_s = 0;
-  double fps = 0;                            // frames / wall time, whole run
+  double fps = 0;  // frames / wall time, whole run
+  // frames / wall time of the streaming phase (reading, preprocessing, depth, tracking; with
+  // `threaded` the first three overlap tracking): the live rate, before the global BA, the
+  // segmentation of the keyframes and the map.
+  double live_fps = 0;
   double ms_per_frame_before_global_ba = 0;  // online work per frame
   double ms_per_frame_after_global_ba = 0;   // including the global BA
   double global_ba_s = 0;

@@ -85,6 +85,8 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_LT(s.keyframe_depth_error, 0.05);
   EXPECT_LT(s.keyframe_depth_error_after_scale, 0.05);
   EXPECT_NEAR(s.depth_error_scale, 1.0, 0.03);
+  // The live rate leaves out the work after the stream (global BA, keyframe segmentation, map).
+  EXPECT_GT(s.live_fps, s.fps);
   EXPECT_GE(s.keyframes, 4);
   EXPECT_LE(s.frames_lost, 2);
   EXPECT_TRUE(s.registered);
