@@ -22,19 +22,19 @@ output:
   max_depth_mm: 500.0
   resize_back: linear
 training:
-  script: "training/train.py --task depth --size 128 --channels 8,16,32,64 --minutes 40.0 --batch 16 --crop 96 --full-frac 0.25 --lr 0.002 --seed 0 --threads 1 --init perseus_depth.pt (continued)"
+  script: "training/train.py --task depth --size 128 --channels 8,16,32,64 --minutes 55.0 --batch 16 --crop 96 --full-frac 0.25 --lr 0.002 --seed 0 --threads 1 --init perseus_depth.pt (continued)"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
-  train_sets: ["bph_1", "bph_3", "bph_5", "bph_6", "cao_1", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6"]
-  train_frames: 1000
-  steps: 10717
-  train_seconds: 2400
-  final_loss: 0.1053
+  train_sets: ["bph_1", "bph_10", "bph_12", "bph_3", "bph_5", "bph_6", "bph_8", "bph_9", "cao_1", "cao_10", "cao_11", "cao_12", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6", "cao_7", "cao_8", "cao_9"]
+  train_frames: 2000
+  steps: 11493
+  train_seconds: 3300
+  final_loss: 0.1057
   architecture: "U-Net, channels [8, 16, 32, 64], 122465 parameters"
 evaluation:
-  test_bph_101: {"frames": 50, "abs_rel": 0.1046, "delta_1.25": 0.9069}
-  test_bph_102: {"frames": 50, "abs_rel": 0.1138, "delta_1.25": 0.8907}
-  test_bph_sub_103: {"frames": 50, "abs_rel": 0.306, "delta_1.25": 0.1473}
-  test_bph_sub_106: {"frames": 50, "abs_rel": 0.3473, "delta_1.25": 0.0991}
-  test_cao_101: {"frames": 50, "abs_rel": 0.087, "delta_1.25": 0.9493}
-  test_cao_102: {"frames": 50, "abs_rel": 0.0998, "delta_1.25": 0.9057}
+  test_bph_101: {"frames": 50, "abs_rel": 0.105, "delta_1.25": 0.9116}
+  test_bph_102: {"frames": 50, "abs_rel": 0.0968, "delta_1.25": 0.9367}
+  test_bph_sub_103: {"frames": 50, "abs_rel": 0.3051, "delta_1.25": 0.1277}
+  test_bph_sub_106: {"frames": 50, "abs_rel": 0.3345, "delta_1.25": 0.0898}
+  test_cao_101: {"frames": 50, "abs_rel": 0.0676, "delta_1.25": 0.977}
+  test_cao_102: {"frames": 50, "abs_rel": 0.0914, "delta_1.25": 0.9221}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask, ground truth depth in (0.5, 200) mm"
