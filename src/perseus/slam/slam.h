@@ -89,7 +89,10 @@ struct SlamOptions {
   // Dense direct photometric term in BA (0 = off, flow correspondences only): weight per
   // residual (gray levels², × confidence scale), residual pixels with squared gradient ≥
   // photometric_min_gradient2 on every photometric_step-th pixel of the working resolution.
-  double photometric_weight = 0.0;
+  // On the realistic benchmark phantoms (slam/README.md) 0.03 beats flow alone on 4 of 5
+  // sequences in RGB mode (mean ATE 2.7% of the path against 3.2%) and in RGB-D mode (Sim3 ATE
+  // 0.06–0.50 mm against 0.12–0.79 mm on four; bph2 0.95 against 0.81); 0.1 was worse on cao1.
+  double photometric_weight = 0.03;
   double photometric_min_gradient2 = 4.0;
   int photometric_step = 2;
   bool photometric_in_frontend = true;

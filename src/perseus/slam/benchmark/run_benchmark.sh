@@ -4,12 +4,17 @@
 # smooth noise and a 3% scale error) and prints one line per sequence and mode with the ATE
 # (evaluate_trajectory.py) and the run's own figures (fps, global BA, keyframe depth error).
 #
-# usage: run_benchmark.sh PERSEUS_BINARY WORK_DIR [FRAMES] [DIFFICULTY]
+# usage: run_benchmark.sh PERSEUS_BINARY WORK_DIR [FRAMES] [DIFFICULTY] [TAG [RUN OPTIONS...]]
+#   TAG names a variant (its output folders end in _TAG); the options after it go to every
+#   `perseus run`, e.g. `... 600 real photo --photometric 0.01` for the photometric study.
 set -euo pipefail
 BIN=$1
 WORK=$2
 FRAMES=${3:-600}
 DIFF=${4:-real}
+TAG=${5:-}
+shift $(($# < 5 ? $# : 5))
+VARIANT=("$@")
 HERE=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$WORK"
 # name phantom seed
@@ -25,15 +30,15 @@ echo "$SEQUENCES" | while read -r name phantom seed; do
       --size 480x480 --calib-images 0 --out "$data" --overwrite
   fi
   for mode in rgb rgbd; do
-    out="$WORK/${name}_${DIFF}_${mode}"
+    out="$WORK/${name}_${DIFF}_${mode}${TAG:+_$TAG}"
     extra=()
     if [ "$mode" = rgbd ]; then
       extra=(--depth "$data/depth" --prior-noise 0.05 --prior-scale 1.03)
     fi
     /usr/bin/time -f "peak_rss_kb %M" "$BIN" -q run --input "$data" --camera "$data/camera.yaml" \
-      --mode "$mode" "${extra[@]}" --eval-depth "$data/depth" --out "$out" > "$out.log" 2>&1 || true
+      --mode "$mode" "${extra[@]}" "${VARIANT[@]}" --eval-depth "$data/depth" --out "$out" > "$out.log" 2>&1 || true
     ate=$(/usr/bin/python3 "$HERE/evaluate_trajectory.py" "$out/trajectory.tum" "$data/poses_gt.tum" 2>/dev/null || echo '{}')
-    echo "$name $DIFF $mode $ate"
-    grep -E "frames|frontend|keyframe depth|peak_rss" "$out.log" | sed 's/^/    /'
+    echo "$name $DIFF $mode${TAG:+ $TAG} $ate"
+    grep -E "frames|keyframe|global BA|global scale|track \(per|peak_rss" "$out.log" | sed 's/^/    /'
   done
 done
