@@ -604,6 +604,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
             [&](const YAML::Node& n) { o->slam.min_confident_fraction = n.as<double>(); }},
            {"photometric_weight",
             [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }},
+           {"photometric_in_frontend",
+            [&](const YAML::Node& n) { o->slam.photometric_in_frontend = n.as<bool>(); }},
            {"proximity_distance",
             [&](const YAML::Node& n) { o->slam.proximity_distance = n.as<double>(); }},
            {"max_new_edge_pairs",

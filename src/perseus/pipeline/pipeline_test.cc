@@ -278,7 +278,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       path,
       "run: {mode: rgbd, threaded: true}\n"
       "preprocess: {size: 256}\n"
-      "slam: {window: 30, photometric_weight: 0.01, backend_proximity_distance: 40,\n"
+      "slam: {window: 30, photometric_weight: 0.01, photometric_in_frontend: false,\n"
+      "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3}\n"
       "map: {min_parallax_deg: 2.5}\n");
   PipelineOptions o;
@@ -289,6 +290,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.preprocess.output_width, 256);
   EXPECT_EQ(o.slam.window, 30);
   EXPECT_DOUBLE_EQ(o.slam.photometric_weight, 0.01);
+  EXPECT_FALSE(o.slam.photometric_in_frontend);
   EXPECT_DOUBLE_EQ(o.slam.backend_proximity_distance, 40.0);
   EXPECT_EQ(o.slam.backend_edges_per_keyframe, 12);
   EXPECT_EQ(o.slam.backend_rounds, 5);
