@@ -10,6 +10,7 @@
 #include <map>
 #include <optional>
 #include <thread>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -572,6 +573,13 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   "{}: unknown section '{}' (known: run, preprocess, slam, map, registration)",
                   path, name);
   }
+  // A key that sets one option of the key's type (a value of another type is a YAML::Exception,
+  // reported by `section` as the wrong type).
+  auto field = [](auto* option) {
+    return [option](const YAML::Node& n) {
+      *option = n.as<std::remove_pointer_t<decltype(option)>>();
+    };
+  };
   section("run", {{"mode",
                    [&](const YAML::Node& n) {
                      const std::string m = n.as<std::string>();
@@ -579,66 +587,45 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                                    path);
                      o->mode = m == "rgb" ? SlamMode::kRgb : SlamMode::kRgbd;
                    }},
-                  {"threaded", [&](const YAML::Node& n) { o->threaded = n.as<bool>(); }},
-                  {"every", [&](const YAML::Node& n) { o->source.every = n.as<int>(); }},
-                  {"max_frames", [&](const YAML::Node& n) { o->source.max_frames = n.as<int>(); }},
-                  {"model_threads", [&](const YAML::Node& n) { o->model_threads = n.as<int>(); }}});
-  section(
-      "preprocess",
-      {{"size",
-        [&](const YAML::Node& n) {
-          o->preprocess.output_width = o->preprocess.output_height = n.as<int>();
-        }},
-       {"balance", [&](const YAML::Node& n) { o->preprocess.balance = n.as<double>(); }},
-       {"crop_margin", [&](const YAML::Node& n) { o->preprocess.crop_margin = n.as<double>(); }}});
-  section("slam",
-          {{"stride", [&](const YAML::Node& n) { o->slam.stride = n.as<int>(); }},
-           {"window", [&](const YAML::Node& n) { o->slam.window = n.as<int>(); }},
-           {"motion_threshold",
-            [&](const YAML::Node& n) { o->slam.motion_threshold = n.as<double>(); }},
-           {"global_ba", [&](const YAML::Node& n) { o->slam.global_ba = n.as<bool>(); }},
-           {"prior_weight", [&](const YAML::Node& n) { o->slam.prior_weight = n.as<double>(); }},
-           {"keyframe_confidence",
-            [&](const YAML::Node& n) { o->slam.keyframe_confidence = n.as<double>(); }},
-           {"min_confident_fraction",
-            [&](const YAML::Node& n) { o->slam.min_confident_fraction = n.as<double>(); }},
-           {"photometric_weight",
-            [&](const YAML::Node& n) { o->slam.photometric_weight = n.as<double>(); }},
-           {"photometric_in_frontend",
-            [&](const YAML::Node& n) { o->slam.photometric_in_frontend = n.as<bool>(); }},
-           {"proximity_distance",
-            [&](const YAML::Node& n) { o->slam.proximity_distance = n.as<double>(); }},
-           {"max_new_edge_pairs",
-            [&](const YAML::Node& n) { o->slam.max_new_edge_pairs = n.as<int>(); }},
-           {"updates_per_keyframe",
-            [&](const YAML::Node& n) { o->slam.updates_per_keyframe = n.as<int>(); }},
-           {"backend_proximity_distance",
-            [&](const YAML::Node& n) { o->slam.backend_proximity_distance = n.as<double>(); }},
-           {"backend_edges_per_keyframe",
-            [&](const YAML::Node& n) { o->slam.backend_edges_per_keyframe = n.as<int>(); }},
-           {"backend_suppression_radius",
-            [&](const YAML::Node& n) { o->slam.backend_suppression_radius = n.as<int>(); }},
-           {"backend_rounds", [&](const YAML::Node& n) { o->slam.backend_rounds = n.as<int>(); }},
-           {"backend_ba_iterations",
-            [&](const YAML::Node& n) { o->slam.backend_ba_iterations = n.as<int>(); }}});
-  section("map",
-          {{"output_stride", [&](const YAML::Node& n) { o->map.output_stride = n.as<int>(); }},
-           {"min_agreeing_views",
-            [&](const YAML::Node& n) { o->map.min_agreeing_views = n.as<int>(); }},
-           {"num_neighbours", [&](const YAML::Node& n) { o->map.num_neighbours = n.as<int>(); }},
-           {"max_relative_depth_difference",
-            [&](const YAML::Node& n) { o->map.max_relative_depth_difference = n.as<double>(); }},
-           {"max_depth_over_median",
-            [&](const YAML::Node& n) { o->map.max_depth_over_median = n.as<double>(); }},
-           {"min_parallax_deg",
-            [&](const YAML::Node& n) { o->map.min_parallax_deg = n.as<double>(); }}});
-  section("registration",
-          {{"with_scale", [&](const YAML::Node& n) { o->registration.with_scale = n.as<bool>(); }},
-           {"estimate_time_offset",
-            [&](const YAML::Node& n) { o->registration.estimate_time_offset = n.as<bool>(); }},
-           {"max_time_offset_ms", [&](const YAML::Node& n) {
-              o->registration.max_time_offset_ns = static_cast<int64_t>(n.as<double>() * 1e6);
-            }}});
+                  {"threaded", field(&o->threaded)},
+                  {"every", field(&o->source.every)},
+                  {"max_frames", field(&o->source.max_frames)},
+                  {"model_threads", field(&o->model_threads)}});
+  section("preprocess", {{"size",
+                          [&](const YAML::Node& n) {
+                            o->preprocess.output_width = o->preprocess.output_height = n.as<int>();
+                          }},
+                         {"balance", field(&o->preprocess.balance)},
+                         {"crop_margin", field(&o->preprocess.crop_margin)}});
+  section("slam", {{"stride", field(&o->slam.stride)},
+                   {"window", field(&o->slam.window)},
+                   {"motion_threshold", field(&o->slam.motion_threshold)},
+                   {"global_ba", field(&o->slam.global_ba)},
+                   {"prior_weight", field(&o->slam.prior_weight)},
+                   {"keyframe_confidence", field(&o->slam.keyframe_confidence)},
+                   {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
+                   {"photometric_weight", field(&o->slam.photometric_weight)},
+                   {"photometric_in_frontend", field(&o->slam.photometric_in_frontend)},
+                   {"proximity_distance", field(&o->slam.proximity_distance)},
+                   {"max_new_edge_pairs", field(&o->slam.max_new_edge_pairs)},
+                   {"updates_per_keyframe", field(&o->slam.updates_per_keyframe)},
+                   {"backend_proximity_distance", field(&o->slam.backend_proximity_distance)},
+                   {"backend_edges_per_keyframe", field(&o->slam.backend_edges_per_keyframe)},
+                   {"backend_suppression_radius", field(&o->slam.backend_suppression_radius)},
+                   {"backend_rounds", field(&o->slam.backend_rounds)},
+                   {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)}});
+  section("map", {{"output_stride", field(&o->map.output_stride)},
+                  {"min_agreeing_views", field(&o->map.min_agreeing_views)},
+                  {"num_neighbours", field(&o->map.num_neighbours)},
+                  {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
+                  {"max_depth_over_median", field(&o->map.max_depth_over_median)},
+                  {"min_parallax_deg", field(&o->map.min_parallax_deg)}});
+  section("registration", {{"with_scale", field(&o->registration.with_scale)},
+                           {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
+                           {"max_time_offset_ms", [&](const YAML::Node& n) {
+                              o->registration.max_time_offset_ns =
+                                  static_cast<int64_t>(n.as<double>() * 1e6);
+                            }}});
 }
 
 std::string FormatRunSummary(const RunSummary& s) {
