@@ -123,15 +123,13 @@ DepthError KeyframeDepthError(const std::vector<slam::KeyframeResult>& kfs,
   return out;
 }
 
-// One frame after capture, preprocessing and depth inference.
+// One frame after capture and preprocessing.
 struct PreparedFrame {
   int64_t index = 0;
   int64_t t_ns = 0;
-  cv::Mat image;     // SLAM input (rectified, resized)
-  cv::Mat depth_mm;  // depth prior at SLAM input size, or empty
+  cv::Mat raw;    // the frame as read (precomputed depth maps are in its geometry)
+  cv::Mat image;  // SLAM input (rectified, resized)
   double ms_preprocess = 0;
-  double ms_depth = 0;
-  bool depth_dropped = false;
 };
 
 struct Stages {
@@ -148,33 +146,30 @@ struct Stages {
     Stopwatch sw;
     p.image = pre->Process(f.image).image;
     p.ms_preprocess = sw.ElapsedMs();
-    if (depth != nullptr) {
-      sw.Restart();
-      const models::FrameRef ref{f.index, f.t_ns};
-      models::DepthPrediction d;
-      if (depth_precomputed) {
-        // Precomputed maps are in the raw geometry: z-depth is unchanged by rectification, so
-        // nearest-neighbour resampling through the same tables keeps prior and pixels aligned.
-        d = depth->Estimate(f.image, ref);
-        p.depth_mm = pre->ProcessDepth(d.depth_mm);
-      } else {
-        d = depth->Estimate(p.image, ref);  // the models see what SLAM sees
-        p.depth_mm = d.depth_mm;
-      }
-      if (options->prior_noise > 0 || options->prior_scale != 1.0) {
-        Rng rng(MixSeed(options->prior_seed, static_cast<uint64_t>(f.index)));
-        p.depth_mm = CorruptDepth(p.depth_mm, options->prior_noise, options->prior_scale, rng);
-      }
-      // A prior that is mostly invalid (a model returning nonsense) is dropped for this frame.
-      const double valid = cv::countNonZero(p.depth_mm > 0) /
-                           std::max(1.0, static_cast<double>(cv::countNonZero(pre->valid_mask())));
-      if (valid < 0.2) {
-        p.depth_mm.release();
-        p.depth_dropped = true;
-      }
-      p.ms_depth = sw.ElapsedMs();
-    }
+    if (depth_precomputed) p.raw = f.image;
     return p;
+  }
+
+  // The depth prior of a frame at SLAM input size (empty when the model's map is mostly
+  // invalid: a model returning nonsense for this frame). SLAM asks only for its keyframes.
+  cv::Mat DepthPrior(const PreparedFrame& p, bool* dropped) const {
+    const models::FrameRef ref{p.index, p.t_ns};
+    cv::Mat depth_mm;
+    if (depth_precomputed) {
+      // Precomputed maps are in the raw geometry: z-depth is unchanged by rectification, so
+      // nearest-neighbour resampling through the same tables keeps prior and pixels aligned.
+      depth_mm = pre->ProcessDepth(depth->Estimate(p.raw, ref).depth_mm);
+    } else {
+      depth_mm = depth->Estimate(p.image, ref).depth_mm;  // the models see what SLAM sees
+    }
+    if (options->prior_noise > 0 || options->prior_scale != 1.0) {
+      Rng rng(MixSeed(options->prior_seed, static_cast<uint64_t>(p.index)));
+      depth_mm = CorruptDepth(depth_mm, options->prior_noise, options->prior_scale, rng);
+    }
+    const double valid = cv::countNonZero(depth_mm > 0) /
+                         std::max(1.0, static_cast<double>(cv::countNonZero(pre->valid_mask())));
+    *dropped = valid < 0.2;
+    return *dropped ? cv::Mat() : depth_mm;
   }
 };
 
@@ -272,23 +267,34 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     total = std::min(total, options.source.max_frames);
   ProgressReporter progress("run " + FrameDescription(options), total, options.progress);
   std::map<int64_t, int64_t> frame_t_ns;
+  std::map<int64_t, double> depth_ms;  // frames the depth model ran on (inside Track())
 
   auto consume = [&](PreparedFrame p) {
     frame_t_ns[p.index] = p.t_ns;
     slam::SlamFrame sf;
     sf.image = p.image;
-    sf.depth_mm = p.depth_mm;
     sf.valid = pre.valid_mask();
     sf.t_ns = p.t_ns;
-    slam.Track(std::move(sf));
-    summary.ms_preprocess += p.ms_preprocess;
-    summary.ms_depth += p.ms_depth;
-    summary.depth_invalid_frames += p.depth_dropped;
     timing_rows.push_back(
         fmt::format("{},{},preprocess,{:.4f}\n", p.index, p.t_ns, p.ms_preprocess));
     if (depth) {
-      timing_rows.push_back(fmt::format("{},{},depth,{:.4f}\n", p.index, p.t_ns, p.ms_depth));
+      // The depth model runs only on the frames SLAM makes keyframes (the SLAM is not threaded
+      // here, so this runs inside Track() below, while `p` is alive).
+      sf.depth_source = [&] {
+        Stopwatch sw;
+        bool dropped = false;
+        cv::Mat d = stages.DepthPrior(p, &dropped);
+        const double ms = sw.ElapsedMs();
+        summary.ms_depth += ms;
+        depth_ms[p.index] = ms;
+        ++summary.depth_frames;
+        if (dropped) summary.depth_invalid_frames.push_back(p.index);
+        timing_rows.push_back(fmt::format("{},{},depth,{:.4f}\n", p.index, p.t_ns, ms));
+        return d;
+      };
     }
+    slam.Track(std::move(sf));
+    summary.ms_preprocess += p.ms_preprocess;
     ++summary.frames;
     progress.Increment();
   };
@@ -337,13 +343,15 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     for (const auto& [index, t_ns] : frame_t_ns) {
       if (k >= static_cast<int>(results.size())) break;
       const slam::FrameResult& r = results[k++];
-      summary.ms_track += r.time_ms;
+      const auto d = depth_ms.find(index);
+      const double track_ms = r.time_ms - (d == depth_ms.end() ? 0.0 : d->second);
+      summary.ms_track += track_ms;
       const bool lost = r.status == slam::TrackingStatus::kLost;
       summary.frames_lost += lost;
-      timing_rows.push_back(fmt::format("{},{},track,{:.4f}\n", index, t_ns, r.time_ms));
+      timing_rows.push_back(fmt::format("{},{},track,{:.4f}\n", index, t_ns, track_ms));
       frames_csv +=
           fmt::format("{},{},{},{},{:.3f},{:.3f},{:.3f},{}\n", index, t_ns, lost ? "lost" : "ok",
-                      r.keyframe ? 1 : 0, r.flow_px, r.confident_fraction, r.time_ms, r.reason);
+                      r.keyframe ? 1 : 0, r.flow_px, r.confident_fraction, track_ms, r.reason);
     }
   }
   const slam::SlamTiming& st = slam.timing();
@@ -358,10 +366,12 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         summary.frames_lost, summary.frames, summary.restarts > 0 ? "restarted" : "recovered",
         std::max(1, summary.restarts)));
   }
-  if (summary.depth_invalid_frames > 0) {
-    summary.warnings.push_back(
-        fmt::format("the depth prior was mostly invalid in {} frames and was skipped there",
-                    summary.depth_invalid_frames));
+  if (!summary.depth_invalid_frames.empty()) {
+    summary.warnings.push_back(fmt::format(
+        "the depth prior was mostly invalid in {} of {} keyframe(s) (frame {}) and was skipped "
+        "there",
+        summary.depth_invalid_frames.size(), summary.depth_frames,
+        fmt::join(summary.depth_invalid_frames, ", ")));
   }
 
   // --- Keyframes: segmentation and the map.
@@ -656,6 +666,10 @@ std::string FormatRunSummary(const RunSummary& s) {
     row("  preprocess / depth / track (per frame)",
         fmt::format("{:.1f} / {:.1f} / {:.1f} ms", s.ms_preprocess / s.frames,
                     s.ms_depth / s.frames, s.ms_track / s.frames));
+  }
+  if (s.depth_frames > 0) {
+    row("  depth model (keyframes only)",
+        fmt::format("{} frames, {:.1f} ms each", s.depth_frames, s.ms_depth / s.depth_frames));
   }
   if (s.registered) {
     row("registration RMSE", fmt::format("{:.3f} mm, {:.2f}°", s.registration.position_rmse_mm,

@@ -114,7 +114,10 @@ struct RunSummary {
   double keyframe_depth_error = std::nan("");
   double keyframe_depth_error_after_scale = std::nan("");
   double depth_error_scale = 1.0;
-  int depth_invalid_frames = 0;  // frames whose depth prior was mostly invalid and was dropped
+  // The depth model runs only on the frames SLAM makes keyframes: how many, and the indices of
+  // those whose prior was mostly invalid and was dropped.
+  int depth_frames = 0;
+  std::vector<int64_t> depth_invalid_frames;
   bool metric = false;           // map in mm (RGB-D prior or robot registration)
   std::string frame;             // "robot base (mm)", "SLAM (mm)", "SLAM (arbitrary units)"
   bool registered = false;

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <gmock/gmock.h>
@@ -263,8 +264,18 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   PipelineOptions o = Options(testing::TempDir() + "/run");
   o.depth = depth;
   const RunSummary s = RunPipeline(o);
-  EXPECT_EQ(s.depth_invalid_frames, 10);
-  EXPECT_THAT(::testing::PrintToString(s.warnings), HasSubstr("mostly invalid in 10 frames"));
+  // The model runs only on the frames that become keyframes: the bad ones among those are
+  // dropped and named, no others.
+  EXPECT_LT(s.depth_frames, s.frames / 2);
+  ASSERT_FALSE(s.depth_invalid_frames.empty());
+  for (int64_t f : s.depth_invalid_frames) {
+    EXPECT_GE(f, 30);
+    EXPECT_LT(f, 40);
+  }
+  EXPECT_THAT(::testing::PrintToString(s.warnings),
+              HasSubstr(fmt::format("mostly invalid in {} of {} keyframe(s) (frame {}",
+                                    s.depth_invalid_frames.size(), s.depth_frames,
+                                    s.depth_invalid_frames.front())));
   EXPECT_LE(s.frames_lost, 2);
   EXPECT_TRUE(s.registered);
   EXPECT_LT(s.registration.position_rmse_mm, 1.0);

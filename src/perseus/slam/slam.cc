@@ -291,10 +291,12 @@ class Slam::Impl {
                                        opt_.photometric_min_gradient2, opt_.photometric_step);
     kf->world_from_cam = pose;
     const int n = grid_.size();
-    if (!frame.depth_mm.empty()) {
-      PERSEUS_CHECK(frame.depth_mm.type() == CV_32F && frame.depth_mm.size() == frame.image.size(),
+    const cv::Mat depth_mm =
+        frame.depth_mm.empty() && frame.depth_source ? frame.depth_source() : frame.depth_mm;
+    if (!depth_mm.empty()) {
+      PERSEUS_CHECK(depth_mm.type() == CV_32F && depth_mm.size() == frame.image.size(),
                     "slam: depth prior must be CV_32F of the image size");
-      kf->prior = GridPrior(frame.depth_mm);
+      kf->prior = GridPrior(depth_mm);
     }
     // Initial inverse depth: the prior where there is one, else the segment's typical value.
     double init = 1.0;

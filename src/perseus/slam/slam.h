@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -119,6 +120,11 @@ struct SlamFrame {
   cv::Mat depth_mm;  // optional CV_32F depth prior, same size; 0 or NaN = missing
   cv::Mat valid;     // optional CV_8U valid-pixel mask, same size
   int64_t t_ns = 0;
+  // Optional source of depth_mm when it is empty: called at most once, and only if the frame
+  // becomes a keyframe (only keyframes carry a prior), so an expensive depth model need not run
+  // on the frames the motion filter skips. May return an empty Mat (no prior for this frame).
+  // In threaded mode it runs on the SLAM worker thread; its time counts in the frame's time_ms.
+  std::function<cv::Mat()> depth_source;
 };
 
 struct FrameResult {

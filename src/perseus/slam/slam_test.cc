@@ -1,5 +1,6 @@
 #include "perseus/slam/slam.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -118,6 +119,41 @@ TEST(Slam, DepthPriorGivesMetricScale) {
   // The map follows the prior's scale (1.03 × true) to within 1%.
   EXPECT_NEAR(1.0 / sim.dst_from_src.scale(), 1.03, 0.01);
   EXPECT_LT(sim.rmse, 0.02 * path);
+}
+
+// A depth source in place of a per-frame prior is asked only for the frames that become
+// keyframes, and the result is the same as with the prior given on every frame.
+TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(40, rng);
+  Slam eager(s.camera, TestOptions()), lazy(s.camera, TestOptions());
+  std::vector<int> asked;
+  for (size_t k = 0; k < s.images.size(); ++k) {
+    const cv::Mat depth = s.depths[k] * 10.0;
+    eager.Track({s.images[k], depth, {}, s.t_ns[k]});
+    SlamFrame f{s.images[k], {}, {}, s.t_ns[k]};
+    f.depth_source = [&asked, depth, k] {
+      asked.push_back(static_cast<int>(k));
+      return depth;
+    };
+    lazy.Track(std::move(f));
+  }
+  eager.Finish();
+  lazy.Finish();
+  ASSERT_TRUE(lazy.metric());
+  std::vector<int> keyframe_frames;
+  for (const KeyframeResult& kf : lazy.keyframes()) keyframe_frames.push_back(kf.frame_index);
+  // Every keyframe was asked once; at most a few more frames (keyframe candidates rejected).
+  for (int f : keyframe_frames) EXPECT_EQ(std::count(asked.begin(), asked.end(), f), 1) << f;
+  EXPECT_LE(asked.size(), keyframe_frames.size() + 2);
+  EXPECT_LT(asked.size(), s.images.size() / 2);
+  const auto a = eager.keyframes(), b = lazy.keyframes();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].frame_index, b[k].frame_index);
+    EXPECT_LT((a[k].world_from_cam.translation() - b[k].world_from_cam.translation()).norm(), 1e-9);
+    EXPECT_EQ(cv::norm(a[k].inv_depth, b[k].inv_depth, cv::NORM_INF), 0.0);
+  }
 }
 
 TEST(Slam, BadFramesAreReportedLostAndDoNotBreakTracking) {
