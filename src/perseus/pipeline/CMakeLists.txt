@@ -6,3 +6,4 @@ perseus_module(NAME pipeline
 
 perseus_test(NAME pipeline SRCS pipeline_test.cc DEPS perseus::pipeline perseus::sim TIMEOUT 600)
 perseus_test(NAME benchmark SRCS benchmark_test.cc DEPS perseus::pipeline nlohmann_json::nlohmann_json)
+perseus_test(NAME fiducials SRCS fiducials_test.cc DEPS perseus::pipeline perseus::eval)

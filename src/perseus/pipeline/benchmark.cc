@@ -43,9 +43,11 @@ const char* ModeName(SlamMode m) { return m == SlamMode::kRgb ? "RGB" : "RGB-D";
 const char* MethodName(const BenchRun& r) { return r.sfm ? "SfM" : ModeName(r.mode); }
 
 std::string Stamp(const sim::SimulatorOptions& o) {
-  return fmt::format("phantom {} seed {} frames {} size {}x{} difficulty {} submerged {}\n",
-                     sim::PhantomKindName(o.phantom), o.seed, o.frames, o.width, o.height,
-                     sim::DifficultyName(o.difficulty), o.submerged);
+  return fmt::format(
+      "simulator {} phantom {} seed {} frames {} size {}x{} difficulty {} "
+      "submerged {}\n",
+      sim::kSimulatorVersion, sim::PhantomKindName(o.phantom), o.seed, o.frames, o.width, o.height,
+      sim::DifficultyName(o.difficulty), o.submerged);
 }
 
 // Renders the sequence unless an identical one is already there.

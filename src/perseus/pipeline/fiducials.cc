@@ -44,11 +44,14 @@ std::vector<Fiducial> ReadFiducials(const std::string& path) {
 
 namespace {
 
-// The reconstructed position of a CT point (mean over the keyframes that see it), in the map's
-// frame; false if no keyframe sees it.
+// The reconstructed position of a CT point in the map's frame: the mean over the keyframes that
+// see it, weighted by 1 / depth² (a depth's error grows with the distance — in proportion for a
+// learned prior, with its square for triangulation — so a mark seen up close and the same mark
+// seen far down the lumen are not worth the same); false if no keyframe sees it.
 bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
             const Trajectory& ct_from_cam, Vec3* p_map, int* count) {
   Vec3 sum = Vec3::Zero();
+  double weight = 0;
   *count = 0;
   for (const eval::KeyframeView& v : views) {
     if (v.depth.empty()) continue;
@@ -66,11 +69,13 @@ bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
     // Visible and reconstructed at about the right depth (an occluded mark would be far off).
     if (std::abs(d - p_cam.z()) > 0.25 * p_cam.z()) continue;
     const Vec3 local(d * (u - c.cx()) / c.fx(), d * (w - c.cy()) / c.fy(), d);
-    sum += v.world_from_cam * local;
+    const double wd = 1.0 / (static_cast<double>(d) * d);
+    sum += wd * (v.world_from_cam * local);
+    weight += wd;
     ++*count;
   }
   if (*count == 0) return false;
-  *p_map = sum / *count;
+  *p_map = sum / weight;
   return true;
 }
 

@@ -2,12 +2,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <sstream>
 
 #include <unistd.h>
@@ -212,35 +214,75 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
       WritePly(t + "ct_surface.ply", all);
       WritePly(t + "ct_target.ply", target_cloud);
     }
-    // Fiducials: pairs of points on the wall along the explored part of the lumen.
+    // Fiducials: pairs of marks on the wall where the endoscope works, as a surgeon would place
+    // them — each seen up close (within 20 mm, near the optical axis, not hidden
+    // behind other tissue) in several frames of the sequence — 8–30 mm apart, as measured with
+    // calipers.
     {
       Rng rng(MixSeed(options.seed, 0xF1D));
       std::ostringstream fcsv;
       fcsv << "id,x1_mm,y1_mm,z1_mm,x2_mm,y2_mm,z2_mm,distance_mm\n";
-      auto wall_point = [&](double s) {
-        for (int tries = 0; tries < 50; ++tries) {
-          const PathSample p = ph.PathAt(s);
-          const double a = rng.Uniform(-M_PI, M_PI);
-          const Vec3 side = p.lateral * std::cos(a) + p.tangent.cross(p.lateral) * std::sin(a);
-          const Vec3 dir = (side + rng.Uniform(-0.3, 0.3) * p.tangent).normalized();
-          const RayHit h =
-              renderer.surface().Intersect(p.position.cast<float>(), dir.cast<float>());
-          if (h.valid) return Vec3(p.position + h.t * dir);
+      constexpr double kFiducialRangeMm = 20.0;
+      const double cos_max_angle = std::cos(40.0 * M_PI / 180.0);
+      const int wanted_views = std::clamp(options.frames / 10, 1, 10);
+      auto close_views = [&](const Vec3& p) {
+        int n = 0;
+        for (const StampedPose& sp : seq.ct_from_cam.poses()) {
+          const Vec3 c = sp.pose.translation();
+          const Vec3 d = p - c;
+          const double r = d.norm();
+          if (r > kFiducialRangeMm || r < 1e-6) continue;
+          if (d.dot(sp.pose.rotation() * Vec3::UnitZ()) < r * cos_max_angle) continue;
+          const RayHit h = renderer.surface().Intersect(c.cast<float>(), (d / r).cast<float>());
+          if (h.valid && h.t < r - 0.2) continue;  // another wall in front of it
+          ++n;
         }
-        PERSEUS_THROW_INPUT("simulate: could not place a fiducial on the {} phantom",
-                            PhantomKindName(ph.kind));
+        return n;
+      };
+      // A candidate mark: where a ray from a random frame's camera, within the view cone, first
+      // meets the wall, if that is within range.
+      const std::vector<StampedPose>& poses = seq.ct_from_cam.poses();
+      auto candidate = [&]() -> std::optional<Vec3> {
+        const SE3& pose =
+            poses[static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(poses.size()) - 1))]
+                .pose;
+        const double cos_t = rng.Uniform(cos_max_angle, 1.0), phi = rng.Uniform(-M_PI, M_PI);
+        const double sin_t = std::sqrt(1.0 - cos_t * cos_t);
+        const Vec3 dir =
+            pose.rotation() * Vec3(sin_t * std::cos(phi), sin_t * std::sin(phi), cos_t);
+        const RayHit h =
+            renderer.surface().Intersect(pose.translation().cast<float>(), dir.cast<float>());
+        if (!h.valid || h.t > kFiducialRangeMm) return std::nullopt;
+        return Vec3(pose.translation() + h.t * dir);
+      };
+      // A pool of candidate marks with the number of frames that see each up close.
+      std::vector<std::pair<Vec3, int>> pool;
+      for (int tries = 0; tries < 20000 && pool.size() < 200; ++tries) {
+        if (const std::optional<Vec3> m = candidate()) pool.emplace_back(*m, close_views(*m));
+      }
+      PERSEUS_CHECK(pool.size() >= 2,
+                    "simulate: the {} phantom's wall is nowhere within {} mm of the camera",
+                    PhantomKindName(ph.kind), kFiducialRangeMm);
+      auto pick = [&] {
+        return pool[static_cast<size_t>(rng.UniformInt(0, static_cast<int64_t>(pool.size()) - 1))];
       };
       for (int k = 0; k < 5; ++k) {
-        // Marks 8–30 mm apart, as a surgeon would measure them with calipers.
+        // Of many candidate pairs, the first whose marks are both seen in wanted_views frames
+        // (else the best seen).
         Vec3 a, b;
-        for (int tries = 0; tries < 100; ++tries) {
-          const double s1 = rng.Uniform(ph.explore_start_mm, ph.explore_end_mm);
-          const double s2 =
-              std::clamp(s1 + rng.Uniform(-25, 25), ph.explore_start_mm, ph.explore_end_mm);
-          a = wall_point(s1);
-          b = wall_point(s2);
-          if ((a - b).norm() >= 8.0 && (a - b).norm() <= 30.0) break;
+        int best = -1;
+        for (int tries = 0; tries < 5000 && best < wanted_views; ++tries) {
+          const auto [pa, va] = pick();
+          const auto [pb, vb] = pick();
+          if ((pa - pb).norm() < 8.0 || (pa - pb).norm() > 30.0) continue;
+          if (std::min(va, vb) > best) {
+            best = std::min(va, vb);
+            a = pa;
+            b = pb;
+          }
         }
+        PERSEUS_CHECK(best >= 0, "simulate: could not place fiducial pair {} on the {} phantom",
+                      k + 1, PhantomKindName(ph.kind));
         char line[256];
         std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", k + 1, a.x(),
                       a.y(), a.z(), b.x(), b.y(), b.z(), (a - b).norm());
@@ -344,6 +386,7 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
       m.SetDoublePrecision(12);
       m << YAML::BeginMap;
       m << YAML::Key << "generator" << YAML::Value << "perseus simulate";
+      m << YAML::Key << "simulator_version" << YAML::Value << kSimulatorVersion;
       m << YAML::Key << "phantom" << YAML::Value << PhantomKindName(ph.kind);
       m << YAML::Key << "seed" << YAML::Value << options.seed;
       m << YAML::Key << "units" << YAML::Value << "mm";

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "perseus/camera/calibration_io.h"
 #include "perseus/io/point_cloud_io.h"
@@ -49,6 +51,27 @@ TEST(Dataset, WritesEveryGroundTruthFile) {
               150.0, 8.0);
   const std::string fid = ReadTextFile(dir + "/fiducials.csv");
   EXPECT_EQ(std::count(fid.begin(), fid.end(), '\n'), 6);  // header + five pairs
+  {
+    // Every mark lies where the endoscope works: within 20 mm of a camera of the sequence.
+    const Trajectory gt = ReadTum(dir + "/poses_gt.tum");
+    std::istringstream in(fid);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::stod(c));
+      ASSERT_EQ(v.size(), 8u) << line;
+      for (const Vec3 mark : {Vec3(v[1], v[2], v[3]), Vec3(v[4], v[5], v[6])}) {
+        double closest = 1e9;
+        for (const StampedPose& p : gt.poses())
+          closest = std::min(closest, (p.pose.translation() - mark).norm());
+        EXPECT_LE(closest, 20.0) << line;
+      }
+      EXPECT_GE(v[7], 8.0);
+      EXPECT_LE(v[7], 30.0);
+    }
+  }
   const CameraCalibration cal = ReadCameraCalibration(dir + "/camera.yaml");
   EXPECT_EQ(cal.camera->name(), "fisheye");
   EXPECT_EQ(cal.camera->width(), 160);
