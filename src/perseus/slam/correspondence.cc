@@ -71,7 +71,11 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     // 2. Warp j into i's view.
     cv::remap(fj.gray, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)).
+    // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)), searched from zero. (OpenCV's DIS takes a
+    // flow argument of the right size as its initial guess, and these buffers still hold the
+    // previous edge's flow: released, the search starts from the prediction alone.)
+    flow_.release();
+    back_.release();
     dis_->calc(fi.gray, warped_, flow_);
     if (opt_.forward_backward) dis_->calc(warped_, fi.gray, back_);
     // 4. Compose: sample the prediction at x + f.

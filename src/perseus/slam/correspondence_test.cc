@@ -125,6 +125,34 @@ TEST(FlowCorrespondence, WarpFlowComposeCorrectsAWrongPrediction) {
   EXPECT_GT(e.fraction_weighted, 0.5);
 }
 
+// One estimator serves every edge in turn: an edge's measurement must not depend on the edges
+// measured before it (OpenCV's DIS would start from whatever flow its output buffer holds).
+TEST(FlowCorrespondence, AnEdgeDoesNotDependOnThePreviousEdge) {
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
+  std::vector<float> rho_bad = p.rho0;
+  for (float& r : rho_bad) r *= 1.2f;
+  CorrespondenceOptions o;
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  auto fresh = CreateFlowCorrespondence(p.grid, o);
+  const EdgeMeasurement alone = fresh->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  auto used = CreateFlowCorrespondence(p.grid, o);
+  used->Estimate(f0, f1, p.T0, p.T1, rho_bad.data());  // a large residual flow first
+  used->Estimate(f1, f0, p.T1, p.T0, p.rho0.data());
+  const EdgeMeasurement after = used->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  ASSERT_EQ(alone.target.size(), after.target.size());
+  auto same = [](const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+    return (a.array() == b.array() || (a.array().isNaN() && b.array().isNaN())).all();
+  };
+  for (size_t k = 0; k < alone.target.size(); ++k) {
+    ASSERT_TRUE(same(alone.target[k], after.target[k]))
+        << "grid pixel " << k << ": " << alone.target[k].transpose() << " vs "
+        << after.target[k].transpose();
+    ASSERT_TRUE(same(alone.weight[k], after.weight[k])) << "grid pixel " << k;
+  }
+}
+
 TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   // Motion-only BA with the dense photometric term alone (no flow) pulls a perturbed pose back.
   Rng rng = testing::TestRng();
