@@ -623,7 +623,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                    {"backend_edges_per_keyframe", field(&o->slam.backend_edges_per_keyframe)},
                    {"backend_suppression_radius", field(&o->slam.backend_suppression_radius)},
                    {"backend_rounds", field(&o->slam.backend_rounds)},
-                   {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)}});
+                   {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)},
+                   {"finish_threads", field(&o->slam.finish_threads)}});
   section("map", {{"output_stride", field(&o->map.output_stride)},
                   {"min_agreeing_views", field(&o->map.min_agreeing_views)},
                   {"num_neighbours", field(&o->map.num_neighbours)},

@@ -291,7 +291,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "preprocess: {size: 256}\n"
       "slam: {window: 30, photometric_weight: 0.01, photometric_in_frontend: false,\n"
       "       backend_proximity_distance: 40,\n"
-      "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3}\n"
+      "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
+      "       finish_threads: 1}\n"
       "map: {min_parallax_deg: 2.5}\n");
   PipelineOptions o;
   const PipelineOptions defaults;
@@ -306,6 +307,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.backend_edges_per_keyframe, 12);
   EXPECT_EQ(o.slam.backend_rounds, 5);
   EXPECT_EQ(o.slam.updates_per_keyframe, 3);
+  EXPECT_EQ(o.slam.finish_threads, 1);
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
   EXPECT_DOUBLE_EQ(o.slam.motion_threshold, defaults.slam.motion_threshold);
   EXPECT_EQ(o.slam.backend_ba_iterations, defaults.slam.backend_ba_iterations);

@@ -1,8 +1,11 @@
 #include "perseus/slam/slam.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <thread>
 
@@ -65,7 +68,7 @@ bool SlamOptions::Check() const {
   return stride > 0 && correspondence.Check() && motion_threshold > 0 && warmup_keyframes >= 2 &&
          window >= 3 && forced_neighbours >= 1 && updates_per_keyframe >= 1 && ba_iterations >= 1 &&
          frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 && queue_capacity > 0 &&
-         max_lost_before_restart >= 1;
+         max_lost_before_restart >= 1 && finish_threads >= 1;
 }
 
 class Slam::Impl {
@@ -483,12 +486,40 @@ class Slam::Impl {
     return best;
   }
 
-  void Measure(Edge* e) {
+  void Measure(Edge* e) { Measure(e, estimator_.get()); }
+  void Measure(Edge* e, CorrespondenceEstimator* estimator) const {
     const Keyframe* a = Find(e->i);
     const Keyframe* b = Find(e->j);
-    e->m = estimator_->Estimate(a->corr, b->corr, a->world_from_cam, b->world_from_cam,
-                                a->inv_depth.data());
+    e->m = estimator->Estimate(a->corr, b->corr, a->world_from_cam, b->world_from_cam,
+                               a->inv_depth.data());
     e->measured = true;
+  }
+
+  // Runs work(k, estimator) for every k in [0, n) on opt_.finish_threads threads, each with its
+  // own flow estimator (one is not thread-safe). The items must be independent; an estimator
+  // keeps nothing from one edge to the next, so the split does not change any result.
+  template <class Work>
+  void ForEachWithEstimator(int n, Work&& work) {
+    const int threads = std::clamp(opt_.finish_threads, 1, std::max(1, n));
+    while (static_cast<int>(helpers_.size()) < threads - 1)
+      helpers_.push_back(CreateFlowCorrespondence(grid_, opt_.correspondence));
+    std::atomic<int> next{0};
+    std::mutex mutex;
+    std::exception_ptr error;
+    auto loop = [&](CorrespondenceEstimator* estimator) {
+      try {
+        for (int k = next++; k < n; k = next++) work(k, estimator);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(loop, helpers_[t - 1].get());
+    loop(estimator_.get());
+    for (std::thread& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
   }
 
   void RunBA(const std::vector<Keyframe*>& seg, int lo, int hi, const std::vector<Edge*>& active,
@@ -609,11 +640,10 @@ class Slam::Impl {
       for (int k = 0; k < n; ++k) slot[seg[k]->id] = k;
       for (int round = 0; round < opt_.backend_rounds; ++round) {
         std::vector<Edge*> active;
-        for (Edge& e : edges_) {
-          if (!slot.count(e.i) || !slot.count(e.j)) continue;
-          Measure(&e);
-          active.push_back(&e);
-        }
+        for (Edge& e : edges_)
+          if (slot.count(e.i) && slot.count(e.j)) active.push_back(&e);
+        ForEachWithEstimator(static_cast<int>(active.size()),
+                             [&](int k, CorrespondenceEstimator* est) { Measure(active[k], est); });
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
       }
     }
@@ -624,29 +654,13 @@ class Slam::Impl {
   void FillTrajectory() {
     std::vector<StampedPose> poses;
     for (const auto& kf : keyframes_) poses.push_back({kf->t_ns, kf->world_from_cam});
-    for (const FrameRecord& f : frames_) {
-      // Neighbouring keyframes of the same segment in time.
-      const Keyframe* before = nullptr;
-      const Keyframe* after = nullptr;
-      for (const auto& kf : keyframes_) {
-        if (kf->segment != f.segment) continue;
-        if (kf->t_ns <= f.t_ns && (!before || kf->t_ns > before->t_ns)) before = kf.get();
-        if (kf->t_ns >= f.t_ns && (!after || kf->t_ns < after->t_ns)) after = kf.get();
-      }
-      if (!before && !after) continue;
-      if (!before) before = after;
-      if (!after) after = before;
-      if (f.lost && (before == after)) continue;  // a lost frame outside the map
-      const double s = after->t_ns == before->t_ns
-                           ? 0.0
-                           : double(f.t_ns - before->t_ns) / double(after->t_ns - before->t_ns);
-      SE3 pose = Interpolate(before->world_from_cam, after->world_from_cam, s);
-      if (const Keyframe* ref = f.ref_id >= 0 ? Find(f.ref_id) : nullptr)
-        pose = ref->world_from_cam * f.ref_from_cam;
-      if (opt_.refine_non_keyframes && !f.lost && !f.gray.empty())
-        pose = RefineFramePose(f, pose, before, after);
-      poses.push_back({f.t_ns, pose});
-    }
+    // Every frame is independent: refined in parallel, each into its own slot.
+    std::vector<std::optional<StampedPose>> filled(frames_.size());
+    ForEachWithEstimator(
+        static_cast<int>(frames_.size()),
+        [&](int k, CorrespondenceEstimator* est) { filled[k] = FillFrame(frames_[k], est); });
+    for (const auto& p : filled)
+      if (p) poses.push_back(*p);
     std::sort(poses.begin(), poses.end(),
               [](const StampedPose& a, const StampedPose& b) { return a.t_ns < b.t_ns; });
     trajectory_.clear();
@@ -655,15 +669,42 @@ class Slam::Impl {
         trajectory_.push_back({p.t_ns, Scaled(p.pose)});
   }
 
-  SE3 RefineFramePose(const FrameRecord& f, const SE3& guess, const Keyframe* a,
-                      const Keyframe* b) {
+  // The pose of one non-keyframe from its neighbouring keyframes (none when it lies outside
+  // the map).
+  std::optional<StampedPose> FillFrame(const FrameRecord& f,
+                                       CorrespondenceEstimator* estimator) const {
+    // Neighbouring keyframes of the same segment in time.
+    const Keyframe* before = nullptr;
+    const Keyframe* after = nullptr;
+    for (const auto& kf : keyframes_) {
+      if (kf->segment != f.segment) continue;
+      if (kf->t_ns <= f.t_ns && (!before || kf->t_ns > before->t_ns)) before = kf.get();
+      if (kf->t_ns >= f.t_ns && (!after || kf->t_ns < after->t_ns)) after = kf.get();
+    }
+    if (!before && !after) return std::nullopt;
+    if (!before) before = after;
+    if (!after) after = before;
+    if (f.lost && (before == after)) return std::nullopt;  // a lost frame outside the map
+    const double s = after->t_ns == before->t_ns
+                         ? 0.0
+                         : double(f.t_ns - before->t_ns) / double(after->t_ns - before->t_ns);
+    SE3 pose = Interpolate(before->world_from_cam, after->world_from_cam, s);
+    if (const Keyframe* ref = f.ref_id >= 0 ? Find(f.ref_id) : nullptr)
+      pose = ref->world_from_cam * f.ref_from_cam;
+    if (opt_.refine_non_keyframes && !f.lost && !f.gray.empty())
+      pose = RefineFramePose(f, pose, before, after, estimator);
+    return StampedPose{f.t_ns, pose};
+  }
+
+  SE3 RefineFramePose(const FrameRecord& f, const SE3& guess, const Keyframe* a, const Keyframe* b,
+                      CorrespondenceEstimator* estimator) const {
     const CorrespondenceFrame fc =
         MakeCorrespondenceFrame(f.gray, cv::Mat(), grid_, opt_.correspondence);
     SE3 pa = a->world_from_cam, pb = b->world_from_cam, pf = guess;
     std::vector<float> da = a->inv_depth, db = b->inv_depth, df(grid_.size(), 1.0f);
     std::vector<EdgeMeasurement> ms;
-    ms.push_back(estimator_->Estimate(a->corr, fc, pa, pf, da.data()));
-    if (b != a) ms.push_back(estimator_->Estimate(b->corr, fc, pb, pf, db.data()));
+    ms.push_back(estimator->Estimate(a->corr, fc, pa, pf, da.data()));
+    if (b != a) ms.push_back(estimator->Estimate(b->corr, fc, pb, pf, db.data()));
     std::vector<BAKeyframe> kfs = {{&pa, da.data(), nullptr, true, true},
                                    {&pb, db.data(), nullptr, true, true},
                                    {&pf, df.data(), nullptr, false, true}};
@@ -684,6 +725,7 @@ class Slam::Impl {
   int input_w_, input_h_;
   GridCamera grid_;
   std::unique_ptr<CorrespondenceEstimator> estimator_;
+  std::vector<std::unique_ptr<CorrespondenceEstimator>> helpers_;  // more threads at Finish()
   SE3 last_pose_, prev_pose_;
   bool have_last_ = false, have_velocity_ = false;
   std::vector<std::unique_ptr<Keyframe>> keyframes_;

@@ -87,6 +87,11 @@ struct SlamOptions {
   bool refine_non_keyframes = true;
   int non_keyframe_iterations = 4;
 
+  // Threads for the work at Finish() that splits by edge or by frame: the global BA's
+  // correspondences and the non-keyframe refinement, each thread with its own flow estimator.
+  // The results do not depend on it (every item is independent).
+  int finish_threads = 2;
+
   // Dense direct photometric term in BA (0 = off, flow correspondences only): weight per
   // residual (gray levels², × confidence scale), residual pixels with squared gradient ≥
   // photometric_min_gradient2 on every photometric_step-th pixel of the working resolution.

@@ -156,6 +156,36 @@ TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
   }
 }
 
+// The global BA's correspondences and the non-keyframe refinement run on several threads; the
+// result is the same as on one.
+TEST(Slam, FinishThreadsDoNotChangeTheResult) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(30, rng);
+  SlamOptions one = TestOptions(), two = TestOptions();
+  one.finish_threads = 1;
+  two.finish_threads = 2;
+  Slam a(s.camera, one), b(s.camera, two);
+  for (size_t k = 0; k < s.images.size(); ++k) {
+    a.Track({s.images[k], {}, {}, s.t_ns[k]});
+    b.Track({s.images[k], {}, {}, s.t_ns[k]});
+  }
+  a.Finish();
+  b.Finish();
+  const auto& pa = a.trajectory().poses();
+  const auto& pb = b.trajectory().poses();
+  ASSERT_EQ(pa.size(), pb.size());
+  ASSERT_EQ(pa.size(), s.images.size());
+  for (size_t k = 0; k < pa.size(); ++k) {
+    EXPECT_EQ(pa[k].t_ns, pb[k].t_ns);
+    EXPECT_EQ(pa[k].pose.translation(), pb[k].pose.translation()) << "frame " << k;
+    EXPECT_EQ(pa[k].pose.rotation().coeffs(), pb[k].pose.rotation().coeffs()) << "frame " << k;
+  }
+  const auto ka = a.keyframes(), kb = b.keyframes();
+  ASSERT_EQ(ka.size(), kb.size());
+  for (size_t k = 0; k < ka.size(); ++k)
+    EXPECT_EQ(cv::norm(ka[k].inv_depth, kb[k].inv_depth, cv::NORM_INF), 0.0);
+}
+
 TEST(Slam, BadFramesAreReportedLostAndDoNotBreakTracking) {
   Rng rng = testing::TestRng();
   const Sequence s = MakeSequence(50, rng);
