@@ -12,6 +12,7 @@
 #include "perseus/camera/calibration_io.h"
 #include "perseus/util/check.h"
 #include "perseus/util/logging.h"
+#include "perseus/util/statistics.h"
 
 namespace perseus {
 namespace {
@@ -28,13 +29,6 @@ cv::Mat ToGrey(const cv::Mat& image) {
     grey = image;
   }
   return grey;
-}
-
-// Median of a copy.
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 std::vector<cv::Point3d> BoardPoints(const CheckerboardOptions& b) {

@@ -9,6 +9,7 @@
 
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
+#include "perseus/util/statistics.h"
 
 namespace perseus::mapping {
 
@@ -37,6 +38,16 @@ void CheckKeyframe(const MapKeyframe& kf) {
                 "map: keyframe {}: valid mask must be CV_8U at the image size", kf.id);
 }
 
+// The median of the positive values of a CV_32F map (0 when there are none).
+float MedianPositive(const cv::Mat& depth) {
+  std::vector<float> valid;
+  valid.reserve(depth.total());
+  for (auto it = depth.begin<float>(); it != depth.end<float>(); ++it) {
+    if (*it > 0) valid.push_back(*it);
+  }
+  return Median(std::move(valid));
+}
+
 // Depth (not inverse) at image resolution, 0 where invalid.
 cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) {
   cv::Mat inv = UpsampleInverseDepth(kf, options);
@@ -51,17 +62,9 @@ cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) 
       dst[u] = ok ? 1.0f / src[u] : 0.0f;
     }
   }
-  std::vector<float> valid;
-  valid.reserve(depth.total());
-  for (auto it = depth.begin<float>(); it != depth.end<float>(); ++it) {
-    if (*it > 0) valid.push_back(*it);
-  }
-  if (!valid.empty()) {
-    std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
-    const float max_depth =
-        static_cast<float>(options.max_depth_over_median) * valid[valid.size() / 2];
-    depth.setTo(0.0f, depth > max_depth);
-  }
+  const float median = MedianPositive(depth);
+  if (median > 0)
+    depth.setTo(0.0f, depth > static_cast<float>(options.max_depth_over_median) * median);
   return depth;
 }
 

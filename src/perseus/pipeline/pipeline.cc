@@ -34,6 +34,7 @@
 #include "perseus/util/file_util.h"
 #include "perseus/util/logging.h"
 #include "perseus/util/random.h"
+#include "perseus/util/statistics.h"
 #include "perseus/util/timer.h"
 
 namespace perseus::pipeline {
@@ -106,18 +107,14 @@ DepthError KeyframeDepthError(const std::vector<slam::KeyframeResult>& kfs,
   }
   DepthError out;
   if (est.empty()) return out;
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
   auto median_error = [&](double s) {
     std::vector<double> err(est.size());
     for (size_t k = 0; k < est.size(); ++k) err[k] = std::abs(est[k] * s - gt[k]) / gt[k];
-    return median(std::move(err));
+    return Median(std::move(err));
   };
   std::vector<double> ratio(est.size());
   for (size_t k = 0; k < est.size(); ++k) ratio[k] = gt[k] / est[k];
-  out.scale = median(std::move(ratio));
+  out.scale = Median(std::move(ratio));
   out.as_is = median_error(1.0);
   out.after_scale = median_error(out.scale);
   return out;

@@ -8,6 +8,7 @@
 
 #include "perseus/io/transform_io.h"
 #include "perseus/util/check.h"
+#include "perseus/util/statistics.h"
 
 namespace perseus::registration {
 
@@ -67,12 +68,6 @@ Sim3 FitSimilarity(const std::vector<SE3>& src, const std::vector<SE3>& dst,
                   scale);
   }
   return Sim3(scale, R, mean_d - scale * R * mean_s);
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace
