@@ -46,6 +46,7 @@ struct BenchArgs {
   bool threaded = true;
   bool no_sfm = false;  // skip the SfM (COLMAP) column
   int sfm_every = 0;    // > 0: overrides the bench's SfM frame step
+  std::string config;   // run configuration applied to every SLAM run
 };
 
 void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
@@ -64,6 +65,7 @@ pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
   o.difficulty = sim::ParseDifficulty(a.difficulty);
   o.frames_override = a.frames;
   o.modes = ParseModes(a.modes);
+  if (!a.config.empty()) pipeline::ApplyRunConfig(a.config, &o.pipeline);
   o.pipeline.threaded = a.threaded;
   o.sfm = !a.no_sfm;
   if (a.sfm_every > 0) o.sfm_options.source.every = a.sfm_every;
@@ -88,6 +90,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--frames", a->frames, "Override every sequence's length (quick runs)");
   cmd->add_flag("--no-sfm", a->no_sfm, "Skip the structure-from-motion (COLMAP) column");
   cmd->add_option("--sfm-every", a->sfm_every, "SfM: use every N-th frame (default 5)");
+  cmd->add_option("--config", a->config,
+                  "Run configuration YAML applied to every SLAM run (as for run --config)");
   cmd->callback([a] {
     pipeline::BenchOptions o = CommonOptions(*a);
     if (!a->sequences.empty()) {
