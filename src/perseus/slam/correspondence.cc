@@ -36,7 +36,7 @@ class FlowCorrespondence : public CorrespondenceEstimator {
 
   EdgeMeasurement Estimate(const CorrespondenceFrame& fi, const CorrespondenceFrame& fj,
                            const SE3& world_from_cam_i, const SE3& world_from_cam_j,
-                           const float* inv_depth_i) override {
+                           const float* inv_depth_i, ResidualFlow* warm_start) override {
     const int W = work_.width, H = work_.height, s = opt_.work_stride;
     PERSEUS_CHECK(fi.gray.cols == W && fi.gray.rows == H && fj.gray.cols == W && fj.gray.rows == H,
                   "correspondence: frames are {}x{}, expected {}x{}", fi.gray.cols, fi.gray.rows, W,
@@ -71,18 +71,22 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     // 2. Warp j into i's view.
     cv::remap(fj.gray, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)), searched from zero. (OpenCV's DIS takes a
-    // flow argument of the right size as its initial guess, and these buffers still hold the
-    // previous edge's flow: released, the search starts from the prediction alone.)
-    flow_.release();
-    back_.release();
-    dis_->calc(fi.gray, warped_, flow_);
-    if (opt_.forward_backward) dis_->calc(warped_, fi.gray, back_);
+    // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)). OpenCV's DIS takes a flow argument of the
+    // right size as its initial guess: the caller's warm start, else released buffers (which
+    // would otherwise still hold the previous edge's flow) so the search starts from zero.
+    if (warm_start == nullptr) {
+      own_.Clear();
+      warm_start = &own_;
+    }
+    cv::Mat& flow = warm_start->forward;
+    cv::Mat& back = warm_start->backward;
+    dis_->calc(fi.gray, warped_, flow);
+    if (opt_.forward_backward) dis_->calc(warped_, fi.gray, back);
     // 4. Compose: sample the prediction at x + f.
     pos_x_.create(H, W, CV_32F);
     pos_y_.create(H, W, CV_32F);
     for (int y = 0; y < H; ++y) {
-      const cv::Vec2f* f = flow_.ptr<cv::Vec2f>(y);
+      const cv::Vec2f* f = flow.ptr<cv::Vec2f>(y);
       float* px = pos_x_.ptr<float>(y);
       float* py = pos_y_.ptr<float>(y);
       for (int x = 0; x < W; ++x) {
@@ -94,7 +98,7 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     cv::remap(map_y_, ty_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, -1e4);
     cv::remap(map_ok_, tok_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
     if (opt_.forward_backward)
-      cv::remap(back_, back_at_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+      cv::remap(back, back_at_, pos_x_, pos_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                 cv::Scalar(1e4, 1e4));
     // Photometric agreement on local-mean-removed intensities.
     cv::Mat warped_f;
@@ -125,7 +129,7 @@ class FlowCorrespondence : public CorrespondenceEstimator {
       const float* ok = tok_.ptr<float>(y);
       const float* lj = local_at_.ptr<float>(y);
       const uchar* gj = gray_at_.ptr<uchar>(y);
-      const cv::Vec2f* f = flow_.ptr<cv::Vec2f>(y);
+      const cv::Vec2f* f = flow.ptr<cv::Vec2f>(y);
       const cv::Vec2f* b = opt_.forward_backward ? back_at_.ptr<cv::Vec2f>(y) : nullptr;
       for (int x = 0; x < W; ++x) {
         if (vi != nullptr && vi[x] == 0) continue;
@@ -171,8 +175,9 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   WorkCamera work_;
   cv::Ptr<cv::DISOpticalFlow> dis_;
   // Scratch images reused between edges (no per-edge allocation after the first).
-  cv::Mat map_x_, map_y_, map_ok_, warped_, flow_, back_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_,
-      local_at_, gray_at_;
+  ResidualFlow own_;  // the flows when the caller keeps none
+  cv::Mat map_x_, map_y_, map_ok_, warped_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_, local_at_,
+      gray_at_;
 };
 
 }  // namespace

@@ -86,14 +86,28 @@ struct EdgeMeasurement {
   double confident_fraction = 0;
 };
 
+// The residual flows (forward and backward, working resolution) of one edge's search, kept to
+// start the search of a similar edge from them: the next frame tracked against the same
+// keyframe, whose prediction errs much as this one's did.
+struct ResidualFlow {
+  cv::Mat forward, backward;
+  void Clear() {
+    forward.release();
+    backward.release();
+  }
+};
+
 class CorrespondenceEstimator {
  public:
   virtual ~CorrespondenceEstimator() = default;
   // Edge i→j from the current estimate of the geometry (poses world_from_cam and i's inverse
-  // depth on the grid). Not thread-safe: use one estimator per thread.
+  // depth on the grid). The residual flow is searched from zero, or, with `warm_start` holding
+  // flows of the working size, from those; `warm_start` then holds this search's flows. Not
+  // thread-safe: use one estimator per thread.
   virtual EdgeMeasurement Estimate(const CorrespondenceFrame& frame_i,
                                    const CorrespondenceFrame& frame_j, const SE3& world_from_cam_i,
-                                   const SE3& world_from_cam_j, const float* inv_depth_i) = 0;
+                                   const SE3& world_from_cam_j, const float* inv_depth_i,
+                                   ResidualFlow* warm_start = nullptr) = 0;
 };
 
 std::unique_ptr<CorrespondenceEstimator> CreateFlowCorrespondence(

@@ -153,6 +153,34 @@ TEST(FlowCorrespondence, AnEdgeDoesNotDependOnThePreviousEdge) {
   }
 }
 
+// A warm start that holds nothing is a search from zero; afterwards it holds the search's flows,
+// and a search of the same edge started from them lands as well as the first.
+TEST(FlowCorrespondence, WarmStartKeepsTheFlowsOfTheLastSearch) {
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
+  std::vector<float> rho_bad = p.rho0;
+  for (float& r : rho_bad) r *= 1.15f;
+  CorrespondenceOptions o;
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  auto est = CreateFlowCorrespondence(p.grid, o);
+  const EdgeMeasurement cold = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data());
+  ResidualFlow warm;
+  const EdgeMeasurement first = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data(), &warm);
+  for (size_t k = 0; k < cold.target.size(); ++k) {
+    if (std::isnan(cold.target[k].x())) continue;
+    ASSERT_EQ(cold.target[k], first.target[k]) << "grid pixel " << k;
+  }
+  ASSERT_EQ(warm.forward.size(), f0.gray.size());
+  ASSERT_EQ(warm.forward.type(), CV_32FC2);
+  EXPECT_GT(cv::norm(warm.forward, cv::NORM_L1), 0.0);  // a wrong prediction leaves residual flow
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  const EdgeMeasurement again = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data(), &warm);
+  const Errors e_first = TargetErrors(first, truth), e_again = TargetErrors(again, truth);
+  EXPECT_LT(e_again.median, 1.5 * e_first.median + 0.02);
+  EXPECT_GT(e_again.fraction_weighted, 0.5);
+}
+
 TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   // Motion-only BA with the dense photometric term alone (no flow) pulls a perturbed pose back.
   Rng rng = testing::TestRng();

@@ -15,6 +15,7 @@
 #include "perseus/util/bounded_queue.h"
 #include "perseus/util/check.h"
 #include "perseus/util/logging.h"
+#include "perseus/util/statistics.h"
 #include "perseus/util/timer.h"
 
 namespace perseus::slam {
@@ -56,11 +57,7 @@ struct Edge {
   bool measured = false;
 };
 
-double MedianOf(std::vector<float> v) {
-  if (v.empty()) return 1.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
+double MedianOf(std::vector<float> v) { return Median(std::move(v), 1.0f); }
 
 }  // namespace
 
@@ -79,7 +76,8 @@ class Slam::Impl {
         input_h_(camera.height()),
         grid_(GridCamera::FromInput(camera.width(), camera.height(), camera.fx(), camera.fy(),
                                     camera.cx(), camera.cy(), options.stride)),
-        estimator_(CreateFlowCorrespondence(grid_, options.correspondence)) {
+        estimator_(CreateFlowCorrespondence(grid_, options.correspondence)),
+        tracker_(CreateFlowCorrespondence(grid_, options.correspondence)) {
     PERSEUS_CHECK(options.Check(), "slam: invalid options");
     PERSEUS_CHECK(!camera.has_distortion(), "slam: the SLAM camera must be an ideal pinhole");
     if (opt_.threaded) {
@@ -255,10 +253,22 @@ class Slam::Impl {
     SE3 kf_pose = kf.world_from_cam;
     std::vector<float> depth = kf.inv_depth, dummy(grid_.size(), 1.0f);
     EdgeMeasurement m;
+    // Each search starts from the last one against this keyframe (the previous pass, else the
+    // previous frame): consecutive frames' predictions err alike, and on texture-poor tissue the
+    // residual search from zero loses them (bph-1 RGB: 45 frames lost and 3 restarts from zero,
+    // none warm).
+    if (kf.id != track_flow_keyframe_) {
+      track_flow_.Clear();
+      track_flow_keyframe_ = kf.id;
+    }
     for (int pass = 0; pass < opt_.tracking_passes; ++pass) {
-      m = estimator_->Estimate(kf.corr, corr, kf.world_from_cam, pose, kf.inv_depth.data());
+      m = tracker_->Estimate(kf.corr, corr, kf.world_from_cam, pose, kf.inv_depth.data(),
+                             &track_flow_);
       *confident = m.confident_fraction;
-      if (m.confident_fraction < opt_.min_confident_fraction) return pose;
+      if (m.confident_fraction < opt_.min_confident_fraction) {
+        track_flow_.Clear();
+        return pose;
+      }
       std::vector<BAKeyframe> kfs = {{&kf_pose, depth.data(), nullptr, true, true},
                                      {&pose, dummy.data(), nullptr, false, true}};
       std::vector<BAEdge> edges = {{0, 1, m.target.data(), m.weight.data()}};
@@ -725,6 +735,12 @@ class Slam::Impl {
   int input_w_, input_h_;
   GridCamera grid_;
   std::unique_ptr<CorrespondenceEstimator> estimator_;
+  // Frame tracking has its own estimator: OpenCV's DIS after a warm-started search does not
+  // always give a later search from zero exactly what a fresh one gives, and the edge
+  // measurements (split over threads at Finish()) must not depend on which estimator ran them.
+  std::unique_ptr<CorrespondenceEstimator> tracker_;
+  ResidualFlow track_flow_;  // the last tracking search's flows, against this keyframe
+  int64_t track_flow_keyframe_ = -1;
   std::vector<std::unique_ptr<CorrespondenceEstimator>> helpers_;  // more threads at Finish()
   SE3 last_pose_, prev_pose_;
   bool have_last_ = false, have_velocity_ = false;

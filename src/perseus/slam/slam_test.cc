@@ -165,10 +165,8 @@ TEST(Slam, FinishThreadsDoNotChangeTheResult) {
   one.finish_threads = 1;
   two.finish_threads = 2;
   Slam a(s.camera, one), b(s.camera, two);
-  for (size_t k = 0; k < s.images.size(); ++k) {
-    a.Track({s.images[k], {}, {}, s.t_ns[k]});
-    b.Track({s.images[k], {}, {}, s.t_ns[k]});
-  }
+  for (size_t k = 0; k < s.images.size(); ++k) a.Track({s.images[k], {}, {}, s.t_ns[k]});
+  for (size_t k = 0; k < s.images.size(); ++k) b.Track({s.images[k], {}, {}, s.t_ns[k]});
   a.Finish();
   b.Finish();
   const auto& pa = a.trajectory().poses();
