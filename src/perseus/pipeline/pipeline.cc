@@ -517,6 +517,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     j["keyframe_depth_error_scale"] = summary.depth_error_scale;
   }
   j["global_ba_s"] = summary.global_ba_s;
+  if (depth) {
+    j["depth_model_frames"] = summary.depth_frames;  // the keyframes (and rejected candidates)
+    j["depth_prior_dropped_frames"] = summary.depth_invalid_frames;
+  }
   j["ms"] = {{"preprocess", summary.ms_preprocess},
              {"depth", summary.ms_depth},
              {"track", summary.ms_track},

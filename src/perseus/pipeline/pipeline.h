@@ -1,10 +1,13 @@
-// A whole PERSEUS run (DESIGN §1): frames → preprocessing → depth model (RGB-D) → dense SLAM →
-// segmentation of the keyframes → segmented map → registration to the robot → outputs.
+// A whole PERSEUS run (DESIGN §1): frames → preprocessing → dense SLAM (with the depth model's
+// prior on its keyframes in RGB-D mode) → segmentation of the keyframes → segmented map →
+// registration to the robot → outputs. Both models run only where needed: on the frames SLAM
+// makes keyframes (the motion filter skips most frames), not on every frame.
 //
 // Two ways to run the same stages:
 //   sequential  one loop, deterministic (files, tests, benchmarks);
-//   threaded    capture + preprocessing + depth inference in one thread, SLAM in the caller's,
-//               joined by a bounded queue (live input; the 2 cores work in parallel).
+//   threaded    capture + preprocessing in one thread, SLAM (and the depth model on its new
+//               keyframes) in the caller's, joined by a bounded queue (live input; the 2 cores
+//               work in parallel).
 // Both produce the same map: SLAM itself always processes frames in order.
 //
 // Output folder (written into a staging folder beside it and renamed into place at the end, so an

@@ -281,6 +281,9 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   EXPECT_LT(s.registration.position_rmse_mm, 1.0);
   const PointCloud map = ReadPly(o.out_dir + "/map.ply");
   for (const Eigen::Vector3f& p : map.points) ASSERT_TRUE(p.allFinite());
+  const std::string json = ReadTextFile(o.out_dir + "/summary.json");
+  EXPECT_THAT(json, HasSubstr(fmt::format("\"depth_model_frames\": {}", s.depth_frames)));
+  EXPECT_THAT(json, HasSubstr("\"depth_prior_dropped_frames\": ["));
 }
 
 TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {

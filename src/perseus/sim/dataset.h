@@ -15,7 +15,8 @@
 //                      with kinematic noise; base_from_ee = base_from_ct * ct_from_cam *
 //                      cam_from_ee
 //   handeye_gt.yaml    the hidden ee_from_cam (4x4, mm)
-//   fiducials.csv      five pairs of surface points with their true distances (mm)
+//   fiducials.csv      five pairs of wall points 8–30 mm apart with their true distances (mm),
+//                      each seen within 20 mm of the camera in several frames
 //   calib/NNNNNN.png   checkerboard images through the same camera, calib/cam_from_board.csv;
 //                      calib/robot.csv: base_from_ee at each view (the robot holding the
 //                      endoscope over a fixed board, kinematic noise), calib/timestamps.txt
