@@ -71,6 +71,11 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     // 2. Warp j into i's view.
     cv::remap(fj.gray, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    const bool normalised = !fj.flow.empty() && fj.flow.data != fj.gray.data;
+    if (normalised)
+      cv::remap(fj.flow, warped_flow_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    const cv::Mat& flow_i = fi.flow.empty() ? fi.gray : fi.flow;
+    const cv::Mat& flow_j = normalised ? warped_flow_ : warped_;
     // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)). OpenCV's DIS takes a flow argument of the
     // right size as its initial guess: the caller's warm start, else released buffers (which
     // would otherwise still hold the previous edge's flow) so the search starts from zero.
@@ -80,8 +85,8 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     cv::Mat& flow = warm_start->forward;
     cv::Mat& back = warm_start->backward;
-    dis_->calc(fi.gray, warped_, flow);
-    if (opt_.forward_backward) dis_->calc(warped_, fi.gray, back);
+    dis_->calc(flow_i, flow_j, flow);
+    if (opt_.forward_backward) dis_->calc(flow_j, flow_i, back);
     // 4. Compose: sample the prediction at x + f.
     pos_x_.create(H, W, CV_32F);
     pos_y_.create(H, W, CV_32F);
@@ -176,8 +181,8 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   cv::Ptr<cv::DISOpticalFlow> dis_;
   // Scratch images reused between edges (no per-edge allocation after the first).
   ResidualFlow own_;  // the flows when the caller keeps none
-  cv::Mat map_x_, map_y_, map_ok_, warped_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_, local_at_,
-      gray_at_;
+  cv::Mat map_x_, map_y_, map_ok_, warped_, warped_flow_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_,
+      local_at_, gray_at_;
 };
 
 }  // namespace
@@ -215,6 +220,21 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
   }
   cv::Mat g32;
   f.gray.convertTo(g32, CV_32F);
+  if (options.flow_normalization_sigma > 0) {
+    // gray / local mean (masked, so the black surround does not darken the rim's mean), × 128.
+    cv::Mat m32 = f.valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
+    if (!f.valid.empty()) f.valid.convertTo(m32, CV_32F, 1.0 / 255.0);
+    cv::Mat num, den;
+    const double sg = options.flow_normalization_sigma;
+    cv::GaussianBlur(g32.mul(m32), num, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(m32, den, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
+    cv::Mat local_mean = num / cv::max(den, 1e-3);
+    cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
+    ratio.setTo(0, m32 <= 0);
+    ratio.convertTo(f.flow, CV_8U);
+  } else {
+    f.flow = f.gray;
+  }
   cv::Mat mean;
   cv::blur(g32, mean, cv::Size(options.local_mean_window, options.local_mean_window));
   f.local = g32 - mean;

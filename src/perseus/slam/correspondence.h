@@ -35,6 +35,15 @@ struct CorrespondenceOptions {
   int dis_preset = 2;
   // Patch mean normalisation (the light moves with the camera).
   bool mean_normalization = true;
+  // > 0: the flow runs on each image divided by its own Gaussian-blurred self (sigma in working
+  // pixels, inside the valid mask), which removes the smooth gain fields that change between two
+  // views of the same tissue — the tip light's fall-off with distance, vignetting, exposure — and
+  // would otherwise bias the patch search along their gradients. 0: the gray image as it is.
+  // (Benchmark, 2026-12-15, RGB ATE % of path cao1/2/3 bph1/2: 0 → 16: 2.57/1.44/1.26/4.97/6.03
+  // → 1.73/1.11/1.08/3.22/3.08; RGB-D SE3 mm 0.25/0.38/0.33/0.53/1.17 → 0.22/0.25/0.24/0.40/0.62;
+  // sigma 8 and 32 on cao1 RGB: 1.77 and 1.99%. The photometric term on the normalised image
+  // too was worse: cao1 3.45%.)
+  double flow_normalization_sigma = 16.0;
   // Measure the backward residual flow too and drop pixels whose round trip misses by more than
   // fb_threshold_px (working pixels).
   bool forward_backward = true;
@@ -57,9 +66,10 @@ struct CorrespondenceOptions {
 
 // One keyframe's data for correspondence, at the working resolution.
 struct CorrespondenceFrame {
-  cv::Mat gray;     // CV_8U
-  cv::Mat valid;    // CV_8U, non-zero = valid pixel (all valid if empty)
-  cv::Mat local;    // CV_32F, gray minus its local mean
+  cv::Mat gray;   // CV_8U
+  cv::Mat flow;   // CV_8U, what the flow sees: gray, or gray normalised (flow_normalization_sigma)
+  cv::Mat valid;  // CV_8U, non-zero = valid pixel (all valid if empty)
+  cv::Mat local;  // CV_32F, gray minus its local mean
   cv::Mat grad_x2;  // CV_32F grid size: mean squared x gradient per grid cell
   cv::Mat grad_y2;  // CV_32F grid size
 };

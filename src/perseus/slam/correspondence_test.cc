@@ -181,6 +181,37 @@ TEST(FlowCorrespondence, WarmStartKeepsTheFlowsOfTheLastSearch) {
   EXPECT_GT(e_again.fraction_weighted, 0.5);
 }
 
+// The second view lit differently by a smooth gain field (the tip light nearer one side, a
+// different exposure): on gain-normalised images the flow is not pulled along the gain's
+// gradient.
+TEST(FlowCorrespondence, GainNormalisationRemovesTheBiasOfASmoothLightingChange) {
+  Rng rng = testing::TestRng();
+  Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.0, 0.01, 0.0)), Vec3(0.15, 0.05, 0.3)), 0.5);
+  cv::Mat lit;
+  p.img1.convertTo(lit, CV_32FC3);
+  for (int y = 0; y < lit.rows; ++y)
+    for (int x = 0; x < lit.cols; ++x)
+      lit.at<cv::Vec3f>(y, x) *= 0.55f + 0.9f * static_cast<float>(x * x) / (lit.cols * lit.cols);
+  lit.convertTo(p.img1, CV_8UC3);
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  std::vector<float> rho_bad = p.rho0;
+  for (float& r : rho_bad) r *= 1.1f;
+  auto errors = [&](double sigma) {
+    CorrespondenceOptions o;
+    o.flow_normalization_sigma = sigma;
+    auto est = CreateFlowCorrespondence(p.grid, o);
+    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+    return TargetErrors(est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data()), truth);
+  };
+  const Errors plain = errors(0.0), normalised = errors(8.0);
+  std::printf("smooth gain change: median target error %.3f grid px plain, %.3f normalised\n",
+              plain.median, normalised.median);
+  EXPECT_LT(normalised.median, 0.5 * plain.median);
+  EXPECT_LT(normalised.median, 0.05);
+  EXPECT_GT(normalised.fraction_weighted, 0.5);
+}
+
 TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   // Motion-only BA with the dense photometric term alone (no flow) pulls a perturbed pose back.
   Rng rng = testing::TestRng();
