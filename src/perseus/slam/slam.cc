@@ -735,9 +735,9 @@ class Slam::Impl {
   int input_w_, input_h_;
   GridCamera grid_;
   std::unique_ptr<CorrespondenceEstimator> estimator_;
-  // Frame tracking has its own estimator: OpenCV's DIS after a warm-started search does not
-  // always give a later search from zero exactly what a fresh one gives, and the edge
-  // measurements (split over threads at Finish()) must not depend on which estimator ran them.
+  // Frame tracking has its own estimator: with one shared, results depended on which thread's
+  // estimator measured an edge at Finish() (presumably DIS state left by warm-started searches),
+  // and the edge measurements must not depend on that.
   std::unique_ptr<CorrespondenceEstimator> tracker_;
   ResidualFlow track_flow_;  // the last tracking search's flows, against this keyframe
   int64_t track_flow_keyframe_ = -1;
