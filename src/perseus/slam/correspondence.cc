@@ -224,18 +224,11 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
     // gray / local mean (masked, so the black surround does not darken the rim's mean), × 128.
     cv::Mat m32 = f.valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
     if (!f.valid.empty()) f.valid.convertTo(m32, CV_32F, 1.0 / 255.0);
-    // The mean is smooth: blurred at a quarter of the resolution and interpolated back (a
-    // sigma-16 blur at full resolution cost ~6 ms a frame on one core).
-    const int q = options.flow_normalization_sigma >= 8 ? 4 : 1;
-    const cv::Size small(std::max(1, g32.cols / q), std::max(1, g32.rows / q));
     cv::Mat num, den;
-    cv::resize(g32.mul(m32), num, small, 0, 0, cv::INTER_AREA);
-    cv::resize(m32, den, small, 0, 0, cv::INTER_AREA);
-    const double sg = options.flow_normalization_sigma / q;
-    cv::GaussianBlur(num, num, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
-    cv::GaussianBlur(den, den, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
+    const double sg = options.flow_normalization_sigma;
+    cv::GaussianBlur(g32.mul(m32), num, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(m32, den, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
     cv::Mat local_mean = num / cv::max(den, 1e-3);
-    if (q > 1) cv::resize(local_mean, local_mean, g32.size(), 0, 0, cv::INTER_LINEAR);
     cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
     ratio.setTo(0, m32 <= 0);
     ratio.convertTo(f.flow, CV_8U);
