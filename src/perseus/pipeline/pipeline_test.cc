@@ -247,7 +247,7 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   const std::string depth = testing::TempDir() + "/depth";
   fs::copy(*dir_ + "/data/depth", depth);
   const std::vector<std::string> files = ListImages(depth);
-  for (int i = 30; i < 40; ++i) {
+  for (int i = 30; i < 60; ++i) {  // a third of the run: some of these frames become keyframes
     cv::Mat d = cv::imread(files[i], cv::IMREAD_UNCHANGED);
     const float bad = i % 3 == 0   ? std::numeric_limits<float>::quiet_NaN()
                       : i % 3 == 1 ? std::numeric_limits<float>::infinity()
@@ -257,9 +257,9 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   }
   // A few NaN pixels in an otherwise good frame are masked, not passed on.
   {
-    cv::Mat d = cv::imread(files[50], cv::IMREAD_UNCHANGED);
+    cv::Mat d = cv::imread(files[70], cv::IMREAD_UNCHANGED);
     d(cv::Rect(100, 100, 20, 20)).setTo(std::numeric_limits<float>::quiet_NaN());
-    cv::imwrite(files[50], d);
+    cv::imwrite(files[70], d);
   }
   PipelineOptions o = Options(testing::TempDir() + "/run");
   o.depth = depth;
@@ -270,7 +270,7 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   ASSERT_FALSE(s.depth_invalid_frames.empty());
   for (int64_t f : s.depth_invalid_frames) {
     EXPECT_GE(f, 30);
-    EXPECT_LT(f, 40);
+    EXPECT_LT(f, 60);
   }
   EXPECT_THAT(::testing::PrintToString(s.warnings),
               HasSubstr(fmt::format("mostly invalid in {} of {} keyframe(s) (frame {}",
