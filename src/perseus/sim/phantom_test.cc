@@ -73,7 +73,8 @@ TEST(Phantom, BphHasLateralAndMedianLobesOnTheRightSides) {
   const Phantom ph = MakeBphPhantom(5, 0.5);
   const std::set<uint8_t> labels(ph.vertex_labels.begin(), ph.vertex_labels.end());
   EXPECT_EQ(labels, (std::set<uint8_t>{0, 1, 2, 3}));
-  Eigen::Vector3d mean[4] = {};
+  Eigen::Vector3d mean[4];  // Eigen does not zero-initialise: set below
+  for (Eigen::Vector3d& m : mean) m.setZero();
   int count[4] = {};
   for (size_t i = 0; i < ph.vertices.size(); ++i) {
     mean[ph.vertex_labels[i]] += ph.vertices[i].cast<double>();
