@@ -71,10 +71,13 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     // 2. Warp j into i's view.
     cv::remap(fj.gray, warped_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    const bool normalised = !fj.flow.empty() && fj.flow.data != fj.gray.data;
+    // The flow runs on `flow` images (MakeCorrespondenceFrame): gray itself unless normalised.
+    PERSEUS_CHECK(!fi.flow.empty() && !fj.flow.empty(),
+                  "correspondence: frames without a flow image (use MakeCorrespondenceFrame)");
+    const bool normalised = fj.flow.data != fj.gray.data;
     if (normalised)
       cv::remap(fj.flow, warped_flow_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    const cv::Mat& flow_i = fi.flow.empty() ? fi.gray : fi.flow;
+    const cv::Mat& flow_i = fi.flow;
     const cv::Mat& flow_j = normalised ? warped_flow_ : warped_;
     // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)). OpenCV's DIS takes a flow argument of the
     // right size as its initial guess: the caller's warm start, else released buffers (which
@@ -179,8 +182,9 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   CorrespondenceOptions opt_;
   WorkCamera work_;
   cv::Ptr<cv::DISOpticalFlow> dis_;
-  // Scratch images reused between edges (no per-edge allocation after the first).
-  ResidualFlow own_;  // the flows when the caller keeps none
+  // Scratch images reused between edges (no per-edge allocation after the first), except own_:
+  // the flows when the caller keeps none, released before every search so DIS starts from zero.
+  ResidualFlow own_;
   cv::Mat map_x_, map_y_, map_ok_, warped_, warped_flow_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_,
       local_at_, gray_at_;
 };
@@ -224,11 +228,18 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
     // gray / local mean (masked, so the black surround does not darken the rim's mean), × 128.
     cv::Mat m32 = f.valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
     if (!f.valid.empty()) f.valid.convertTo(m32, CV_32F, 1.0 / 255.0);
+    // The mean is smooth at sigma >= 4: blurred at half resolution (8x fewer operations than at
+    // full resolution, where the two blurs cost ~6 ms a frame) and upsampled bilinearly.
+    const double sigma = options.flow_normalization_sigma;
+    const int q = sigma >= 4 ? 2 : 1;
+    const cv::Size small((g32.cols + q - 1) / q, (g32.rows + q - 1) / q);
     cv::Mat num, den;
-    const double sg = options.flow_normalization_sigma;
-    cv::GaussianBlur(g32.mul(m32), num, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
-    cv::GaussianBlur(m32, den, cv::Size(), sg, sg, cv::BORDER_REPLICATE);
+    cv::resize(g32.mul(m32), num, small, 0, 0, cv::INTER_AREA);
+    cv::resize(m32, den, small, 0, 0, cv::INTER_AREA);
+    cv::GaussianBlur(num, num, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(den, den, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
     cv::Mat local_mean = num / cv::max(den, 1e-3);
+    if (q > 1) cv::resize(local_mean, local_mean, g32.size(), 0, 0, cv::INTER_LINEAR);
     cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
     ratio.setTo(0, m32 <= 0);
     ratio.convertTo(f.flow, CV_8U);
