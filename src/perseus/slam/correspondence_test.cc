@@ -47,6 +47,25 @@ Pair MakePair(Rng& rng, const SE3& T1, double contrast = 1.0) {
   return p;
 }
 
+// A mostly forward pair (10% of the depth) with both frames made at the default options and a
+// prediction whose inverse depth is `rho_scale` times the truth: a residual flow to search.
+struct ForwardEdge {
+  Pair pair;
+  CorrespondenceOptions options;
+  CorrespondenceFrame f0, f1;
+  std::vector<float> rho_bad;
+};
+
+ForwardEdge MakeForwardEdge(Rng& rng, float rho_scale) {
+  ForwardEdge e;
+  e.pair = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
+  e.f0 = MakeCorrespondenceFrame(e.pair.img0, cv::Mat(), e.pair.grid, e.options);
+  e.f1 = MakeCorrespondenceFrame(e.pair.img1, cv::Mat(), e.pair.grid, e.options);
+  e.rho_bad = e.pair.rho0;
+  for (float& r : e.rho_bad) r *= rho_scale;
+  return e;
+}
+
 struct Errors {
   double median = 0, fraction_weighted = 0;
 };
@@ -129,12 +148,11 @@ TEST(FlowCorrespondence, WarpFlowComposeCorrectsAWrongPrediction) {
 // measured before it (OpenCV's DIS would start from whatever flow its output buffer holds).
 TEST(FlowCorrespondence, AnEdgeDoesNotDependOnThePreviousEdge) {
   Rng rng = testing::TestRng();
-  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
-  std::vector<float> rho_bad = p.rho0;
-  for (float& r : rho_bad) r *= 1.2f;
-  CorrespondenceOptions o;
-  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
-  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+  const ForwardEdge edge = MakeForwardEdge(rng, 1.2f);
+  const Pair& p = edge.pair;
+  const CorrespondenceOptions& o = edge.options;
+  const CorrespondenceFrame &f0 = edge.f0, &f1 = edge.f1;
+  const std::vector<float>& rho_bad = edge.rho_bad;
   auto fresh = CreateFlowCorrespondence(p.grid, o);
   const EdgeMeasurement alone = fresh->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
   auto used = CreateFlowCorrespondence(p.grid, o);
@@ -157,13 +175,11 @@ TEST(FlowCorrespondence, AnEdgeDoesNotDependOnThePreviousEdge) {
 // and a search of the same edge started from them lands as well as the first.
 TEST(FlowCorrespondence, WarmStartKeepsTheFlowsOfTheLastSearch) {
   Rng rng = testing::TestRng();
-  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.02, 0.0, 0.0)), Vec3(0.2, 0.05, 0.5)));
-  std::vector<float> rho_bad = p.rho0;
-  for (float& r : rho_bad) r *= 1.15f;
-  CorrespondenceOptions o;
-  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
-  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
-  auto est = CreateFlowCorrespondence(p.grid, o);
+  const ForwardEdge edge = MakeForwardEdge(rng, 1.15f);
+  const Pair& p = edge.pair;
+  const CorrespondenceFrame &f0 = edge.f0, &f1 = edge.f1;
+  const std::vector<float>& rho_bad = edge.rho_bad;
+  auto est = CreateFlowCorrespondence(p.grid, edge.options);
   const EdgeMeasurement cold = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data());
   ResidualFlow warm;
   const EdgeMeasurement first = est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data(), &warm);
