@@ -23,6 +23,31 @@ WorkCamera MakeWorkCamera(const GridCamera& g, int s) {
           g.fy * s,    (g.cx + 0.5) * s - 0.5, (g.cy + 0.5) * s - 0.5};
 }
 
+// gray / its local mean (masked, so the black surround does not darken the rim's mean), × 128,
+// CV_8U; 0 outside `valid` (CV_8U, empty = all valid).
+cv::Mat GainNormalised(const cv::Mat& gray, const cv::Mat& valid, double sigma) {
+  cv::Mat g32;
+  gray.convertTo(g32, CV_32F);
+  cv::Mat m32 = valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
+  if (!valid.empty()) valid.convertTo(m32, CV_32F, 1.0 / 255.0);
+  // The mean is smooth at sigma >= 4: blurred at half resolution (8x fewer operations than at
+  // full resolution) and upsampled bilinearly.
+  const int q = sigma >= 4 ? 2 : 1;
+  const cv::Size small((g32.cols + q - 1) / q, (g32.rows + q - 1) / q);
+  cv::Mat num, den;
+  cv::resize(g32.mul(m32), num, small, 0, 0, cv::INTER_AREA);
+  cv::resize(m32, den, small, 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(num, num, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(den, den, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
+  cv::Mat local_mean = num / cv::max(den, 1e-3);
+  if (q > 1) cv::resize(local_mean, local_mean, g32.size(), 0, 0, cv::INTER_LINEAR);
+  cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
+  ratio.setTo(0, m32 <= 0);
+  cv::Mat out;
+  ratio.convertTo(out, CV_8U);
+  return out;
+}
+
 class FlowCorrespondence : public CorrespondenceEstimator {
  public:
   FlowCorrespondence(const GridCamera& grid, const CorrespondenceOptions& options)
@@ -225,24 +250,7 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
   cv::Mat g32;
   f.gray.convertTo(g32, CV_32F);
   if (options.flow_normalization_sigma > 0) {
-    // gray / local mean (masked, so the black surround does not darken the rim's mean), × 128.
-    cv::Mat m32 = f.valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
-    if (!f.valid.empty()) f.valid.convertTo(m32, CV_32F, 1.0 / 255.0);
-    // The mean is smooth at sigma >= 4: blurred at half resolution (8x fewer operations than at
-    // full resolution, where the two blurs cost ~6 ms a frame) and upsampled bilinearly.
-    const double sigma = options.flow_normalization_sigma;
-    const int q = sigma >= 4 ? 2 : 1;
-    const cv::Size small((g32.cols + q - 1) / q, (g32.rows + q - 1) / q);
-    cv::Mat num, den;
-    cv::resize(g32.mul(m32), num, small, 0, 0, cv::INTER_AREA);
-    cv::resize(m32, den, small, 0, 0, cv::INTER_AREA);
-    cv::GaussianBlur(num, num, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
-    cv::GaussianBlur(den, den, cv::Size(), sigma / q, sigma / q, cv::BORDER_REPLICATE);
-    cv::Mat local_mean = num / cv::max(den, 1e-3);
-    if (q > 1) cv::resize(local_mean, local_mean, g32.size(), 0, 0, cv::INTER_LINEAR);
-    cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
-    ratio.setTo(0, m32 <= 0);
-    ratio.convertTo(f.flow, CV_8U);
+    f.flow = GainNormalised(f.gray, f.valid, options.flow_normalization_sigma);
   } else {
     f.flow = f.gray;
   }
