@@ -76,7 +76,7 @@ TEST(Slam, TracksASyntheticSequenceInRgbMode) {
   Rng rng = testing::TestRng();
   const Sequence s = MakeSequence(50, rng);
   Slam slam(s.camera, TestOptions());
-  for (size_t k = 0; k < s.images.size(); ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k]});
+  for (size_t k = 0; k < s.images.size(); ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k], {}});
   slam.Finish();
   int lost = 0;
   for (const FrameResult& r : slam.frame_results()) {
@@ -101,7 +101,7 @@ TEST(Slam, DepthPriorGivesMetricScale) {
   Slam slam(s.camera, TestOptions());
   // Depth in "mm": the scene unit is 10 mm; a 3% scale error on the prior.
   for (size_t k = 0; k < s.images.size(); ++k)
-    slam.Track({s.images[k], s.depths[k] * (10.0 * 1.03), {}, s.t_ns[k]});
+    slam.Track({s.images[k], s.depths[k] * (10.0 * 1.03), {}, s.t_ns[k], {}});
   slam.Finish();
   EXPECT_TRUE(slam.metric());
   std::vector<Vec3> src, dst;
@@ -145,8 +145,8 @@ TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
   std::vector<int> asked;
   for (size_t k = 0; k < s.images.size(); ++k) {
     const cv::Mat depth = s.depths[k] * 10.0;
-    eager.Track({s.images[k], depth, {}, s.t_ns[k]});
-    SlamFrame f{s.images[k], {}, {}, s.t_ns[k]};
+    eager.Track({s.images[k], depth, {}, s.t_ns[k], {}});
+    SlamFrame f{s.images[k], {}, {}, s.t_ns[k], {}};
     f.depth_source = [&asked, depth, k] {
       asked.push_back(static_cast<int>(k));
       return depth;
@@ -180,8 +180,8 @@ TEST(Slam, FinishThreadsDoNotChangeTheResult) {
   one.finish_threads = 1;
   two.finish_threads = 2;
   Slam a(s.camera, one), b(s.camera, two);
-  for (size_t k = 0; k < s.images.size(); ++k) a.Track({s.images[k], {}, {}, s.t_ns[k]});
-  for (size_t k = 0; k < s.images.size(); ++k) b.Track({s.images[k], {}, {}, s.t_ns[k]});
+  for (size_t k = 0; k < s.images.size(); ++k) a.Track({s.images[k], {}, {}, s.t_ns[k], {}});
+  for (size_t k = 0; k < s.images.size(); ++k) b.Track({s.images[k], {}, {}, s.t_ns[k], {}});
   a.Finish();
   b.Finish();
   const auto& pa = a.trajectory().poses();
@@ -214,9 +214,9 @@ TEST(Slam, BadFramesAreReportedLostAndDoNotBreakTracking) {
       cv::GaussianBlur(img, img, cv::Size(0, 0), 12.0);  // heavily blurred
       expected_lost.push_back(k);
     }
-    slam.Track({img, {}, {}, s.t_ns[k]});
+    slam.Track({img, {}, {}, s.t_ns[k], {}});
     if (k == 35) {  // a repeated frame (new timestamp, same image)
-      slam.Track({img, {}, {}, s.t_ns[k] + 1000});
+      slam.Track({img, {}, {}, s.t_ns[k] + 1000, {}});
     }
   }
   slam.Finish();
@@ -239,8 +239,8 @@ TEST(Slam, SuddenJumpIsLostThenRestarts) {
   SlamOptions o = TestOptions();
   o.max_lost_before_restart = 5;
   Slam slam(s.camera, o);
-  for (int k = 0; k < 15; ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k]});
-  for (int k = 15; k < 30; ++k) slam.Track({other.images[k], {}, {}, s.t_ns[k]});
+  for (int k = 0; k < 15; ++k) slam.Track({s.images[k], {}, {}, s.t_ns[k], {}});
+  for (int k = 15; k < 30; ++k) slam.Track({other.images[k], {}, {}, s.t_ns[k], {}});
   slam.Finish();
   const auto& res = slam.frame_results();
   EXPECT_EQ(res[15].status, TrackingStatus::kLost);
@@ -262,8 +262,8 @@ TEST(Slam, ThreadedModeMatchesSequential) {
   o.threaded = true;
   Slam b(s.camera, o);
   for (size_t k = 0; k < s.images.size(); ++k) {
-    a.Track({s.images[k], {}, {}, s.t_ns[k]});
-    b.Track({s.images[k], {}, {}, s.t_ns[k]});
+    a.Track({s.images[k], {}, {}, s.t_ns[k], {}});
+    b.Track({s.images[k], {}, {}, s.t_ns[k], {}});
   }
   a.Finish();
   b.Finish();
