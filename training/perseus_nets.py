@@ -2,8 +2,8 @@
 depth (one channel, exp-activated, in millimetres).
 
 Only operators that OpenCV 4.6's ONNX importer supports are used: Conv (BatchNorm is folded
-into it on export), Relu, MaxPool, Resize (bilinear, half-pixel), Concat, Exp, Mul. Keep it so:
-see README.md, "Export settings that OpenCV 4.6 accepts".
+into it on export; stride 2 in the stem), Relu, MaxPool, Resize (bilinear, half-pixel), Concat,
+Exp, Mul. Keep it so: see README.md, "Export settings that OpenCV 4.6 accepts".
 """
 import torch
 import torch.nn as nn
@@ -18,14 +18,25 @@ def conv_block(cin, cout):
 
 class UNet(nn.Module):
     """U-Net with len(channels) levels. out_kind: 'logits' (K channels) or 'depth_mm' (one
-    channel, depth = depth_unit_mm * exp(x), always positive)."""
+    channel, depth = depth_unit_mm * exp(x), always positive).
 
-    def __init__(self, out_channels, channels=(16, 32, 64), out_kind="logits", depth_unit_mm=20.0):
+    stem > 0 puts a stride-2 convolution with that many channels in front: the U-Net then runs at
+    half the input resolution and its output is upsampled (bilinear) back to the input size. On
+    OpenCV DNN's CPU path the full-resolution layers cost most of the time while adding the least,
+    so a stem buys wider layers (and a receptive field twice as large) for less time."""
+
+    def __init__(self, out_channels, channels=(16, 32, 64), out_kind="logits", depth_unit_mm=20.0,
+                 stem=0):
         super().__init__()
         self.out_kind = out_kind
         self.depth_unit_mm = float(depth_unit_mm)
-        self.down = nn.ModuleList()
+        self.stem = None
         cin = 3
+        if stem > 0:
+            self.stem = nn.Sequential(nn.Conv2d(3, stem, 3, stride=2, padding=1, bias=False),
+                                      nn.BatchNorm2d(stem), nn.ReLU(inplace=True))
+            cin = stem
+        self.down = nn.ModuleList()
         for c in channels:
             self.down.append(conv_block(cin, c))
             cin = c
@@ -36,6 +47,8 @@ class UNet(nn.Module):
         self.head = nn.Conv2d(cin, out_channels, 1)
 
     def forward(self, x):
+        if self.stem is not None:
+            x = self.stem(x)
         skips = []
         for i, block in enumerate(self.down):
             if i > 0:
@@ -46,6 +59,8 @@ class UNet(nn.Module):
             x = F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
             x = block(torch.cat([x, skip], dim=1))
         x = self.head(x)
+        if self.stem is not None:
+            x = F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
         if self.out_kind == "depth_mm":
             x = torch.exp(x) * self.depth_unit_mm
         return x

@@ -161,6 +161,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "models"))
     ap.add_argument("--size", type=int, default=128)
     ap.add_argument("--channels", default="8,16,32,64")
+    ap.add_argument("--stem", type=int, default=0,
+                    help="channels of a stride-2 stem convolution (0: none; perseus_nets.UNet)")
     ap.add_argument("--minutes", type=float, default=8.0, help="training time budget")
     ap.add_argument("--steps", type=int, default=0,
                     help="train this many optimiser steps (schedule by step; --minutes is then a cap)")
@@ -214,9 +216,9 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
     print(f"{n} training frames at {size}x{size}")
 
     if kind:
-        model = UNet(k, channels=channels)
+        model = UNet(k, channels=channels, stem=args.stem)
     else:
-        model = UNet(1, channels=channels, out_kind="depth_mm", depth_unit_mm=20.0)
+        model = UNet(1, channels=channels, out_kind="depth_mm", depth_unit_mm=20.0, stem=args.stem)
     if args.init:
         model.load_state_dict(torch.jit.load(args.init).state_dict())
         print("initialised from", args.init)
@@ -271,7 +273,9 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         "steps": step,
         "train_seconds": round(train_s),
         "final_loss": round(float(np.mean(losses[-50:])), 4),
-        "architecture": f"U-Net, channels {list(channels)}, {sum(p.numel() for p in model.parameters())} parameters",
+        "architecture": f"U-Net, channels {list(channels)}"
+                        + (f", stride-2 stem of {args.stem}" if args.stem else "")
+                        + f", {sum(p.numel() for p in model.parameters())} parameters",
     }
 
 
