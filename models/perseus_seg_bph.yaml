@@ -23,17 +23,17 @@ output:
     - {name: median_lobe, color: [200, 60, 255]}
   resize_back: linear
 training:
-  script: "training/train.py --task seg-bph --size 128 --channels 8,16,32,64 --minutes 24.0 --batch 16 --crop 96 --full-frac 0.25 --lr 0.002 --seed 0 --threads 1 --init perseus_seg_bph.pt (continued)"
+  script: "training/train.py --task seg-bph --size 128 --channels 16,32,64,128 --stem 16 --minutes 30.0 --batch 16 --crop 96 --full-frac 0.3 --lr 0.003 --seed 0 --threads 1"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
   train_sets: ["bph_1", "bph_10", "bph_12", "bph_3", "bph_5", "bph_6", "bph_8", "bph_9"]
   train_frames: 800
-  steps: 5389
-  train_seconds: 1440
-  final_loss: 0.0439
-  architecture: "U-Net, channels [8, 16, 32, 64], 122492 parameters"
+  steps: 8458
+  train_seconds: 1800
+  final_loss: 0.04
+  architecture: "U-Net, channels [16, 32, 64, 128], stride-2 stem of 16, 490388 parameters"
 evaluation:
-  test_bph_101: {"frames": 50, "iou_left_lobe": 0.9846, "iou_right_lobe": 0.985, "iou_median_lobe": 0.8318}
-  test_bph_102: {"frames": 50, "iou_left_lobe": 0.9791, "iou_right_lobe": 0.9764, "iou_median_lobe": 0.8132}
-  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.9731, "iou_right_lobe": 0.9818, "iou_median_lobe": 0.7765}
-  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.9738, "iou_right_lobe": 0.954, "iou_median_lobe": 0.7002}
+  test_bph_101: {"frames": 50, "iou_left_lobe": 0.9846, "iou_right_lobe": 0.9861, "iou_median_lobe": 0.8443}
+  test_bph_102: {"frames": 50, "iou_left_lobe": 0.9806, "iou_right_lobe": 0.9743, "iou_median_lobe": 0.8049}
+  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.976, "iou_right_lobe": 0.9803, "iou_median_lobe": 0.7687}
+  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.9809, "iou_right_lobe": 0.9716, "iou_median_lobe": 0.705}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"

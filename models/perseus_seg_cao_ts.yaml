@@ -21,15 +21,15 @@ output:
     - {name: tumour, color: [255, 60, 60]}
   resize_back: linear
 training:
-  script: "training/train.py --task seg-cao --size 128 --channels 8,16,32,64 --minutes 20.0 --batch 16 --crop 96 --full-frac 0.25 --lr 0.002 --seed 0 --threads 1 --init perseus_seg_cao.pt (continued)"
+  script: "training/train.py --task seg-cao --size 128 --channels 16,32,64,128 --stem 16 --minutes 28.0 --batch 16 --crop 96 --full-frac 0.3 --lr 0.003 --seed 0 --threads 1"
   data: "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data (default Preprocessor, 384x384)"
   train_sets: ["cao_1", "cao_10", "cao_11", "cao_12", "cao_2", "cao_3", "cao_4", "cao_5", "cao_6", "cao_7", "cao_8", "cao_9"]
   train_frames: 1200
-  steps: 4450
-  train_seconds: 1200
-  final_loss: 0.0387
-  architecture: "U-Net, channels [8, 16, 32, 64], 122474 parameters"
+  steps: 6285
+  train_seconds: 1680
+  final_loss: 0.0424
+  architecture: "U-Net, channels [16, 32, 64, 128], stride-2 stem of 16, 490354 parameters"
 evaluation:
-  test_cao_101: {"frames": 50, "iou_tumour": 0.9262}
-  test_cao_102: {"frames": 50, "iou_tumour": 0.929}
+  test_cao_101: {"frames": 50, "iou_tumour": 0.9224}
+  test_cao_102: {"frames": 50, "iou_tumour": 0.9536}
   protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"

@@ -262,7 +262,7 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
     export(model, example, onnx_path, ts_path)
 
     return {
-        "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} "
+        "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} --stem {args.stem} "
                   f"--minutes {args.minutes} " + (f"--steps {args.steps} " if args.steps > 0 else "") + f"--batch {args.batch} --crop {args.crop} "
                   f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed} --threads {args.threads}"
                   + (f" --init {os.path.basename(args.init)} (continued)" if args.init else ""),
