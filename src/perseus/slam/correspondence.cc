@@ -23,12 +23,10 @@ WorkCamera MakeWorkCamera(const GridCamera& g, int s) {
           g.fy * s,    (g.cx + 0.5) * s - 0.5, (g.cy + 0.5) * s - 0.5};
 }
 
-// gray / its local mean (masked, so the black surround does not darken the rim's mean), × 128,
-// CV_8U; 0 outside `valid` (CV_8U, empty = all valid).
-cv::Mat GainNormalised(const cv::Mat& gray, const cv::Mat& valid, double sigma) {
-  cv::Mat g32;
-  gray.convertTo(g32, CV_32F);
-  cv::Mat m32 = valid.empty() ? cv::Mat(g32.size(), CV_32F, cv::Scalar(1.0f)) : cv::Mat();
+// g32 (the gray image as CV_32F) / its local mean (masked, so the black surround does not darken
+// the rim's mean), × 128, CV_8U; 0 outside `valid` (CV_8U, empty = all valid).
+cv::Mat GainNormalised(const cv::Mat& g32, const cv::Mat& valid, double sigma) {
+  cv::Mat m32(g32.size(), CV_32F, cv::Scalar(1.0f));
   if (!valid.empty()) valid.convertTo(m32, CV_32F, 1.0 / 255.0);
   // The mean is smooth at sigma >= 4: blurred at half resolution (8x fewer operations than at
   // full resolution) and upsampled bilinearly.
@@ -250,7 +248,7 @@ CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat&
   cv::Mat g32;
   f.gray.convertTo(g32, CV_32F);
   if (options.flow_normalization_sigma > 0) {
-    f.flow = GainNormalised(f.gray, f.valid, options.flow_normalization_sigma);
+    f.flow = GainNormalised(g32, f.valid, options.flow_normalization_sigma);
   } else {
     f.flow = f.gray;
   }
