@@ -40,9 +40,10 @@ def list_sets(data, prefix_re):
     return sorted(d for d in glob.glob(os.path.join(data, "*")) if re.match(prefix_re, os.path.basename(d)))
 
 
-def load_set(folder, size):
-    """Frames at network size (image: area, as the C++ runtime resizes; targets: nearest) and at
-    the full preprocessed size (for evaluation)."""
+def load_set(folder, size, full=True):
+    """Frames at network size (image: area, as the C++ runtime resizes; targets: nearest) and,
+    with `full`, at the full preprocessed size (for evaluation; training does not keep them: a
+    few hundred MB per 100 frames)."""
     valid = cv2.imread(os.path.join(folder, "valid.png"), cv2.IMREAD_UNCHANGED) > 0
     out = {"img": [], "mask": [], "depth": [], "img_full": [], "mask_full": [], "depth_full": []}
     for path in sorted(glob.glob(os.path.join(folder, "rgb", "*.png"))):
@@ -51,13 +52,14 @@ def load_set(folder, size):
         mask = cv2.imread(os.path.join(folder, "mask", stem + ".png"), cv2.IMREAD_UNCHANGED)
         depth = cv2.imread(os.path.join(folder, "depth", stem + ".tiff"), cv2.IMREAD_UNCHANGED)
         depth = np.where(valid, depth, 0).astype(np.float32)
-        out["img_full"].append(img)
-        out["mask_full"].append(mask)
-        out["depth_full"].append(depth)
+        if full:
+            out["img_full"].append(img)
+            out["mask_full"].append(mask)
+            out["depth_full"].append(depth)
         out["img"].append(cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA))
         out["mask"].append(cv2.resize(mask, (size, size), interpolation=cv2.INTER_NEAREST))
         out["depth"].append(cv2.resize(depth, (size, size), interpolation=cv2.INTER_NEAREST))
-    return {k: np.stack(v) for k, v in out.items()}, valid
+    return {k: np.stack(v) for k, v in out.items() if v}, valid
 
 
 def normalise(img_bgr_u8):
@@ -101,12 +103,19 @@ def seg_loss(logits, target, k):
     return ce + dice
 
 
-def depth_loss(pred_mm, gt_mm):
+def depth_loss(pred_mm, gt_mm, scale_weight=0.0):
     valid = (gt_mm > 0.5) & (gt_mm < MAX_DEPTH_MM)
-    d = torch.log(pred_mm.squeeze(1).clamp_min(1e-3)) - torch.log(gt_mm.clamp_min(1e-3))
-    d = d[valid]
+    d_all = torch.log(pred_mm.squeeze(1).clamp_min(1e-3)) - torch.log(gt_mm.clamp_min(1e-3))
+    d = d_all[valid]
     # Scale-invariant log error plus a plain L1 on log depth (the metric scale matters).
-    return d.abs().mean() + 0.5 * torch.sqrt((d ** 2).mean() - 0.85 * d.mean() ** 2 + 1e-8)
+    loss = d.abs().mean() + 0.5 * torch.sqrt((d ** 2).mean() - 0.85 * d.mean() ** 2 + 1e-8)
+    if scale_weight > 0:
+        # Each frame's own scale error (its mean log ratio): SLAM's depth prior needs the scale
+        # to agree from one keyframe to the next more than it needs per-pixel shape.
+        v = valid.float()
+        per_frame = (d_all * v).sum((1, 2)) / v.sum((1, 2)).clamp_min(1.0)
+        loss = loss + scale_weight * per_frame.abs().mean()
+    return loss
 
 
 def evaluate_onnx(onnx_path, task, sets, size, k=None):
@@ -172,6 +181,8 @@ def main():
     ap.add_argument("--full-frac", type=float, default=0.35,
                     help="last fraction of the budget trained on whole frames")
     ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--scale-weight", type=float, default=0.0,
+                    help="depth: weight of each frame's mean log-depth error (its scale) in the loss")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--init", help="start from this TorchScript model (a previous run's .pt)")
@@ -207,7 +218,7 @@ def main():
 
 
 def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts_path, k):
-    train = [load_set(d, size)[0] for d in train_dirs]
+    train = [load_set(d, size, full=False)[0] for d in train_dirs]
     img = np.concatenate([t["img"] for t in train])
     mask = np.concatenate([t["mask"] for t in train]).astype(np.int64)
     depth = np.concatenate([t["depth"] for t in train])
@@ -245,7 +256,7 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         if kind:
             loss = seg_loss(y, torch.from_numpy(np.ascontiguousarray(bm)), k)
         else:
-            loss = depth_loss(y, torch.from_numpy(np.ascontiguousarray(bd)))
+            loss = depth_loss(y, torch.from_numpy(np.ascontiguousarray(bd)), args.scale_weight)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -265,6 +276,7 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         "script": f"training/train.py --task {args.task} --size {size} --channels {args.channels} --stem {args.stem} "
                   f"--minutes {args.minutes} " + (f"--steps {args.steps} " if args.steps > 0 else "") + f"--batch {args.batch} --crop {args.crop} "
                   f"--full-frac {args.full_frac} --lr {args.lr} --seed {args.seed} --threads {args.threads}"
+                  + (f" --scale-weight {args.scale_weight}" if args.scale_weight > 0 else "")
                   + (f" --init {os.path.basename(args.init)} (continued)" if args.init else ""),
         "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
                 "(default Preprocessor, 384x384)",
