@@ -614,6 +614,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"motion_threshold", field(&o->slam.motion_threshold)},
            {"global_ba", field(&o->slam.global_ba)},
            {"prior_weight", field(&o->slam.prior_weight)},
+           {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
            {"keyframe_confidence", field(&o->slam.keyframe_confidence)},
            {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
            {"photometric_weight", field(&o->slam.photometric_weight)},

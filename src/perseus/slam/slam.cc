@@ -64,7 +64,8 @@ double MedianOf(std::vector<float> v) { return Median(std::move(v), 1.0f); }
 bool SlamOptions::Check() const {
   return stride > 0 && correspondence.Check() && motion_threshold > 0 && warmup_keyframes >= 2 &&
          window >= 3 && forced_neighbours >= 1 && updates_per_keyframe >= 1 && ba_iterations >= 1 &&
-         frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 && queue_capacity > 0 &&
+         frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 &&
+         prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && queue_capacity > 0 &&
          max_lost_before_restart >= 1 && finish_threads >= 1;
 }
 
@@ -536,11 +537,16 @@ class Slam::Impl {
              const std::map<int64_t, int>& slot, int num_fixed, DenseBAOptions ba, int iterations,
              bool backend = false) {
     std::vector<BAKeyframe> kfs;
+    std::vector<std::vector<float>> scaled_priors(hi - lo);
     for (int k = lo; k < hi; ++k) {
       BAKeyframe b;
       b.world_from_cam = &seg[k]->world_from_cam;
       b.inv_depth = seg[k]->inv_depth.data();
       b.inv_depth_prior = seg[k]->prior.empty() ? nullptr : seg[k]->prior.data();
+      if (b.inv_depth_prior != nullptr && opt_.prior_scale_freedom > 0) {
+        scaled_priors[k - lo] = RescaledPrior(*seg[k]);
+        b.inv_depth_prior = scaled_priors[k - lo].data();
+      }
       b.fixed = k - lo < num_fixed;
       kfs.push_back(b);
     }
@@ -560,6 +566,23 @@ class Slam::Impl {
     ba.prior_weight = opt_.prior_weight;
     ba.photometric_weight = opt_.photometric_weight;
     RunDenseBA(grid_, kfs, edges, ba);
+  }
+
+  // The keyframe's prior times c = 1 + f (r − 1), r = Σ ρ ρ̂ / Σ ρ̂² over the cells with a prior
+  // (SlamOptions::prior_scale_freedom).
+  std::vector<float> RescaledPrior(const Keyframe& kf) const {
+    double num = 0, den = 0;
+    for (size_t p = 0; p < kf.prior.size(); ++p)
+      if (kf.prior[p] > 0) {
+        num += double(kf.inv_depth[p]) * kf.prior[p];
+        den += double(kf.prior[p]) * kf.prior[p];
+      }
+    const double r = den > 0 ? num / den : 1.0;
+    const float c = static_cast<float>(1.0 + opt_.prior_scale_freedom * (r - 1.0));
+    std::vector<float> out(kf.prior);
+    for (float& v : out)
+      if (v > 0) v *= c;
+    return out;
   }
 
   // Monocular: mean inverse depth 1 (DROID normalises before its global BA).

@@ -105,6 +105,16 @@ struct SlamOptions {
 
   // RGB-D: weight of the depth prior inside BA (α at normalised scale).
   double prior_weight = 0.05;
+  // RGB-D: how far each keyframe's prior may be rescaled towards the scale its BA depth has
+  // (0: the prior as given; 1: fully free, which leaves only the gauge to the priors). A learned
+  // model's scale flickers by a few percent from frame to frame, more than the flow between
+  // neighbouring keyframes disagrees with; before each BA the prior of keyframe k is multiplied
+  // by c_k = 1 + f (r_k − 1), r_k the least-squares ratio of its current inverse depth to the
+  // prior (block-coordinate descent on the prior term plus a Gaussian penalty on c_k). With the
+  // demo depth model on `perseus bench`'s six RGB-D runs 0.5 against 0: trajectory ATE equal or
+  // lower on all six (cao-1 0.214 → 0.184 mm, bph-sub 0.869 → 0.810), registration RMSE lower on
+  // four; 0.3 and 0.8 were each worse somewhere. For a depth sensor's prior set it to 0.
+  double prior_scale_freedom = 0.5;
 
   bool threaded = false;
   size_t queue_capacity = 8;

@@ -136,6 +136,59 @@ TEST(Slam, DepthPriorGivesMetricScale) {
   EXPECT_LT(sim.rmse, 0.02 * path);
 }
 
+// A learned depth model's scale flickers from frame to frame (here 8% per frame). With the prior's
+// per-keyframe scale partly free (SlamOptions::prior_scale_freedom) the flow between keyframes
+// has a say in their relative scale: the keyframes' scales spread less (0.047 → 0.034 in log on
+// this sequence) and the trajectory's shape improves.
+TEST(Slam, PerKeyframePriorScaleAbsorbsScaleFlicker) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(80, rng);
+  std::vector<double> flicker;
+  for (size_t k = 0; k < s.images.size(); ++k) flicker.push_back(1.0 + 0.08 * rng.Normal(0, 1));
+  struct Result {
+    double ate = 0, scale = 0, spread = 0;  // Sim3 ATE, median and spread of keyframe scales
+  };
+  auto run = [&](double freedom) {
+    SlamOptions o = TestOptions();
+    o.prior_scale_freedom = freedom;
+    Slam slam(s.camera, o);
+    for (size_t k = 0; k < s.images.size(); ++k)
+      slam.Track({s.images[k], s.depths[k] * (10.0 * flicker[k]), {}, s.t_ns[k], {}});
+    slam.Finish();
+    std::vector<double> scales;
+    for (const KeyframeResult& kf : slam.keyframes()) {
+      cv::Mat truth;
+      cv::resize(s.depths[kf.frame_index], truth, kf.inv_depth.size(), 0, 0, cv::INTER_AREA);
+      std::vector<double> ratio;
+      for (int y = 0; y < truth.rows; ++y)
+        for (int x = 0; x < truth.cols; ++x)
+          ratio.push_back(1.0 / (kf.inv_depth.at<float>(y, x) * 10.0 * truth.at<float>(y, x)));
+      scales.push_back(Median(ratio));
+    }
+    Result r;
+    r.scale = Median(scales);
+    for (double v : scales) r.spread += std::pow(std::log(v / r.scale), 2) / scales.size();
+    r.spread = std::sqrt(r.spread);
+    std::vector<Vec3> src, dst;
+    for (size_t k = 0; k < s.poses.size(); ++k) {
+      const auto p = slam.trajectory().At(s.t_ns[k]);
+      if (!p) continue;
+      src.push_back(p->translation());
+      dst.push_back(10.0 * s.poses[k].translation());
+    }
+    r.ate = AlignUmeyama(src, dst, true).rmse;
+    return r;
+  };
+  const Result fixed = run(0.0);
+  const Result free = run(0.5);
+  std::printf(
+      "flickering prior: Sim3 ATE %.4f / %.4f mm, keyframe scale %.4f / %.4f, spread "
+      "%.4f / %.4f (as given / freedom 0.5)\n",
+      fixed.ate, free.ate, fixed.scale, free.scale, fixed.spread, free.spread);
+  EXPECT_LT(free.spread, fixed.spread);
+  EXPECT_LT(free.ate, fixed.ate);
+}
+
 // A depth source in place of a per-frame prior is asked only for the frames that become
 // keyframes, and the result is the same as with the prior given on every frame.
 TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
