@@ -61,6 +61,18 @@ Ate ComputeAte(const Trajectory& est, const Sequence& s, bool with_scale) {
   return out;
 }
 
+// Ground truth over estimate for each grid cell of a keyframe, the estimate in mm (the scene
+// unit is 10 mm in the RGB-D tests).
+std::vector<double> DepthRatios(const KeyframeResult& kf, const Sequence& s) {
+  cv::Mat truth;
+  cv::resize(s.depths[kf.frame_index], truth, kf.inv_depth.size(), 0, 0, cv::INTER_AREA);
+  std::vector<double> ratio;
+  for (int y = 0; y < truth.rows; ++y)
+    for (int x = 0; x < truth.cols; ++x)
+      ratio.push_back(1.0 / (kf.inv_depth.at<float>(y, x) * 10.0 * truth.at<float>(y, x)));
+  return ratio;
+}
+
 SlamOptions TestOptions() {
   // The 192×192 test input has a 24×24 grid: a lower keyframe threshold than DROID's 2.4 grid px
   // (tuned for 48×48) keeps keyframes as far apart in the image.
@@ -120,11 +132,8 @@ TEST(Slam, DepthPriorGivesMetricScale) {
   // The map (keyframe depth) follows the prior's scale, 1.03 × true, to within 1%.
   std::vector<double> ratio;
   for (const KeyframeResult& kf : slam.keyframes()) {
-    cv::Mat truth;
-    cv::resize(s.depths[kf.frame_index], truth, kf.inv_depth.size(), 0, 0, cv::INTER_AREA);
-    for (int y = 0; y < truth.rows; ++y)
-      for (int x = 0; x < truth.cols; ++x)
-        ratio.push_back(1.0 / (kf.inv_depth.at<float>(y, x) * 10.0 * truth.at<float>(y, x)));
+    const std::vector<double> r = DepthRatios(kf, s);
+    ratio.insert(ratio.end(), r.begin(), r.end());
   }
   const double depth_scale = Median(ratio);
   std::printf("RGB-D: keyframe depth scale %.4f (prior 1.03)\n", depth_scale);
@@ -156,27 +165,12 @@ TEST(Slam, PerKeyframePriorScaleAbsorbsScaleFlicker) {
       slam.Track({s.images[k], s.depths[k] * (10.0 * flicker[k]), {}, s.t_ns[k], {}});
     slam.Finish();
     std::vector<double> scales;
-    for (const KeyframeResult& kf : slam.keyframes()) {
-      cv::Mat truth;
-      cv::resize(s.depths[kf.frame_index], truth, kf.inv_depth.size(), 0, 0, cv::INTER_AREA);
-      std::vector<double> ratio;
-      for (int y = 0; y < truth.rows; ++y)
-        for (int x = 0; x < truth.cols; ++x)
-          ratio.push_back(1.0 / (kf.inv_depth.at<float>(y, x) * 10.0 * truth.at<float>(y, x)));
-      scales.push_back(Median(ratio));
-    }
+    for (const KeyframeResult& kf : slam.keyframes()) scales.push_back(Median(DepthRatios(kf, s)));
     Result r;
     r.scale = Median(scales);
     for (double v : scales) r.spread += std::pow(std::log(v / r.scale), 2) / scales.size();
     r.spread = std::sqrt(r.spread);
-    std::vector<Vec3> src, dst;
-    for (size_t k = 0; k < s.poses.size(); ++k) {
-      const auto p = slam.trajectory().At(s.t_ns[k]);
-      if (!p) continue;
-      src.push_back(p->translation());
-      dst.push_back(10.0 * s.poses[k].translation());
-    }
-    r.ate = AlignUmeyama(src, dst, true).rmse;
+    r.ate = 10.0 * ComputeAte(slam.trajectory(), s, true).rmse;  // scene units → mm
     return r;
   };
   const Result fixed = run(0.0);
