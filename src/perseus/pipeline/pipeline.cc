@@ -628,7 +628,9 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"backend_rounds", field(&o->slam.backend_rounds)},
            {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)},
            {"finish_threads", field(&o->slam.finish_threads)},
-           {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)}});
+           {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
+           {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},
+           {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)}});
   section("map", {{"output_stride", field(&o->map.output_stride)},
                   {"min_agreeing_views", field(&o->map.min_agreeing_views)},
                   {"num_neighbours", field(&o->map.num_neighbours)},

@@ -24,7 +24,9 @@ WorkCamera MakeWorkCamera(const GridCamera& g, int s) {
 }
 
 // g32 (the gray image as CV_32F) / its local mean (masked, so the black surround does not darken
-// the rim's mean), × 128, CV_8U; 0 outside `valid` (CV_8U, empty = all valid).
+// the rim's mean), × 128, CV_8U; 128 outside `valid` (CV_8U, empty = all valid): the level of
+// texture-free tissue, so the edge of the valid region is not an edge for the flow to follow
+// (black there pulled the targets near the rim inwards).
 cv::Mat GainNormalised(const cv::Mat& g32, const cv::Mat& valid, double sigma) {
   cv::Mat m32(g32.size(), CV_32F, cv::Scalar(1.0f));
   if (!valid.empty()) valid.convertTo(m32, CV_32F, 1.0 / 255.0);
@@ -40,7 +42,7 @@ cv::Mat GainNormalised(const cv::Mat& g32, const cv::Mat& valid, double sigma) {
   cv::Mat local_mean = num / cv::max(den, 1e-3);
   if (q > 1) cv::resize(local_mean, local_mean, g32.size(), 0, 0, cv::INTER_LINEAR);
   cv::Mat ratio = 128.0f * g32 / cv::max(local_mean, 8.0f);
-  ratio.setTo(0, m32 <= 0);
+  ratio.setTo(128.0f, m32 <= 0);
   cv::Mat out;
   ratio.convertTo(out, CV_8U);
   return out;
@@ -55,6 +57,11 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     dis_ = cv::DISOpticalFlow::create(options.dis_preset);
     dis_->setUseMeanNormalization(options.mean_normalization);
     dis_->setUseSpatialPropagation(true);
+    if (options.light_falloff_gamma > 0) {
+      linear_.resize(256);
+      for (int v = 0; v < 256; ++v)
+        linear_[v] = static_cast<float>(std::pow(v / 255.0, options.light_falloff_gamma));
+    }
   }
 
   EdgeMeasurement Estimate(const CorrespondenceFrame& fi, const CorrespondenceFrame& fj,
@@ -98,10 +105,15 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     PERSEUS_CHECK(!fi.flow.empty() && !fj.flow.empty(),
                   "correspondence: frames without a flow image (use MakeCorrespondenceFrame)");
     const bool normalised = fj.flow.data != fj.gray.data;
-    if (normalised)
+    cv::Mat flow_i = fi.flow, flow_j;
+    if (normalised && opt_.light_falloff_gamma > 0) {
+      UndoLightFalloff(fi, rho, R, t, &flow_i, &flow_j);
+    } else if (normalised) {
       cv::remap(fj.flow, warped_flow_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    const cv::Mat& flow_i = fi.flow;
-    const cv::Mat& flow_j = normalised ? warped_flow_ : warped_;
+      flow_j = warped_flow_;
+    } else {
+      flow_j = warped_;
+    }
     // 3. Residual flow: gray_i(x) ≈ warped(x + f(x)). OpenCV's DIS takes a flow argument of the
     // right size as its initial guess: the caller's warm start, else released buffers (which
     // would otherwise still hold the previous edge's flow) so the search starts from zero.
@@ -178,18 +190,37 @@ class FlowCorrespondence : public CorrespondenceEstimator {
         const float d = li[x] - lj[x];
         const float w = std::exp(-d * d * inv_sigma2);
         const int cell = (y / s) * grid_.width + (x / s);
+        if (opt_.cell_mean_correction) {
+          // What the flow corrects: the measured target minus this pixel's own prediction.
+          if (map_ok_.at<float>(y, x) < 0.999f) continue;
+          sx[cell] += w * (X[x] - map_x_.at<float>(y, x));
+          sy[cell] += w * (Y[x] - map_y_.at<float>(y, x));
+        } else {
+          sx[cell] += w * X[x];
+          sy[cell] += w * Y[x];
+        }
         sw[cell] += w;
-        sx[cell] += w * X[x];
-        sy[cell] += w * Y[x];
       }
     }
     const double cell_area = s * s;
     int confident = 0;
     for (int p = 0; p < n; ++p) {
       if (sw[p] <= 0) continue;
-      const double gx = sx[p] / sw[p], gy = sy[p] / sw[p];
-      m.target[p] = Eigen::Vector2f(static_cast<float>((gx + 0.5) / s - 0.5),
-                                    static_cast<float>((gy + 0.5) / s - 0.5));
+      if (opt_.cell_mean_correction) {
+        // The cell centre's own prediction (what BA projects) plus the mean correction.
+        const int u = p % grid_.width, v = p / grid_.width;
+        const Eigen::Vector3f pbar(static_cast<float>((u - grid_.cx) / grid_.fx),
+                                   static_cast<float>((v - grid_.cy) / grid_.fy), 1.0f);
+        const Eigen::Vector3f Xc = R * pbar + inv_depth_i[p] * t;
+        if (Xc.z() < 0.25f) continue;
+        m.target[p] = Eigen::Vector2f(
+            static_cast<float>(grid_.fx * Xc.x() / Xc.z() + grid_.cx + sx[p] / sw[p] / s),
+            static_cast<float>(grid_.fy * Xc.y() / Xc.z() + grid_.cy + sy[p] / sw[p] / s));
+      } else {
+        const double gx = sx[p] / sw[p], gy = sy[p] / sw[p];
+        m.target[p] = Eigen::Vector2f(static_cast<float>((gx + 0.5) / s - 0.5),
+                                      static_cast<float>((gy + 0.5) / s - 0.5));
+      }
       const double c = sw[p] / cell_area;
       const double ax = fi.grad_x2.at<float>(p), ay = fi.grad_y2.at<float>(p);
       m.weight[p] = Eigen::Vector2f(static_cast<float>(c * ax / (ax + opt_.gradient_floor)),
@@ -200,6 +231,56 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     return m;
   }
 
+  // The light at the tip falls off with the squared distance: a brightness pattern that moves
+  // with the camera and pulls the flow towards zero motion where the tissue's own texture is weak
+  // (slam/README.md, "Where the short trajectory comes from"). Undone at the current geometry
+  // before the flow: i's gray and warped j's gray are linearised (display gamma), multiplied by
+  // the squared distance of each pixel's point from its own camera (i's inverse depth; the warped
+  // point from j), blurred by light_falloff_blur, re-encoded, and gain-normalised in i's view.
+  void UndoLightFalloff(const CorrespondenceFrame& fi, const cv::Mat& rho, const Eigen::Matrix3f& R,
+                        const Eigen::Vector3f& t, cv::Mat* flow_i, cv::Mat* flow_j) {
+    const int W = work_.width, H = work_.height;
+    dist2_i_.create(H, W, CV_32F);
+    dist2_j_.create(H, W, CV_32F);
+    for (int y = 0; y < H; ++y) {
+      const float* r = rho.ptr<float>(y);
+      float* di = dist2_i_.ptr<float>(y);
+      float* dj = dist2_j_.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        const Eigen::Vector3f pbar((x - work_.cx) / work_.fx, (y - work_.cy) / work_.fy, 1.0f);
+        const Eigen::Vector3f X = R * pbar + r[x] * t;
+        const float r2 = std::max(r[x], 1e-6f) * std::max(r[x], 1e-6f);
+        di[x] = pbar.squaredNorm() / r2;
+        dj[x] = X.squaredNorm() / r2;
+      }
+    }
+    if (opt_.light_falloff_blur > 0) {
+      cv::GaussianBlur(dist2_i_, dist2_i_, cv::Size(), opt_.light_falloff_blur);
+      cv::GaussianBlur(dist2_j_, dist2_j_, cv::Size(), opt_.light_falloff_blur);
+    }
+    lit_i_.create(H, W, CV_32F);
+    lit_j_.create(H, W, CV_32F);
+    for (int y = 0; y < H; ++y) {
+      const uchar* gi = fi.gray.ptr<uchar>(y);
+      const uchar* gj = warped_.ptr<uchar>(y);
+      const float* di = dist2_i_.ptr<float>(y);
+      const float* dj = dist2_j_.ptr<float>(y);
+      float* li = lit_i_.ptr<float>(y);
+      float* lj = lit_j_.ptr<float>(y);
+      for (int x = 0; x < W; ++x) {
+        li[x] = linear_[gi[x]] * di[x];
+        lj[x] = linear_[gj[x]] * dj[x];
+      }
+    }
+    cv::pow(lit_i_, 1.0 / opt_.light_falloff_gamma, lit_i_);
+    cv::pow(lit_j_, 1.0 / opt_.light_falloff_gamma, lit_j_);
+    const double scale = 128.0 / std::max(1e-6, cv::mean(lit_i_)[0]);
+    lit_i_ *= scale;
+    lit_j_ *= scale;
+    *flow_i = GainNormalised(lit_i_, fi.valid, opt_.flow_normalization_sigma);
+    *flow_j = GainNormalised(lit_j_, cv::Mat(), opt_.flow_normalization_sigma);
+  }
+
  private:
   GridCamera grid_;
   CorrespondenceOptions opt_;
@@ -208,6 +289,8 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   // Scratch images reused between edges (no per-edge allocation after the first), except own_:
   // the flows when the caller keeps none, released before every search so DIS starts from zero.
   ResidualFlow own_;
+  std::vector<float> linear_;  // display value → linear intensity (light_falloff_gamma)
+  cv::Mat dist2_i_, dist2_j_, lit_i_, lit_j_;
   cv::Mat map_x_, map_y_, map_ok_, warped_, warped_flow_, pos_x_, pos_y_, tx_, ty_, tok_, back_at_,
       local_at_, gray_at_;
 };
@@ -216,8 +299,9 @@ class FlowCorrespondence : public CorrespondenceEstimator {
 
 bool CorrespondenceOptions::Check() const {
   return work_stride >= 1 && dis_preset >= 0 && dis_preset <= 2 && fb_threshold_px > 0 &&
-         photometric_sigma > 0 && local_mean_window >= 3 && local_mean_window % 2 == 1 &&
-         specular_threshold > 0 && border_px >= 0 && gradient_floor > 0;
+         light_falloff_gamma >= 0 && light_falloff_blur >= 0 && photometric_sigma > 0 &&
+         local_mean_window >= 3 && local_mean_window % 2 == 1 && specular_threshold > 0 &&
+         border_px >= 0 && gradient_floor > 0;
 }
 
 CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat& valid,

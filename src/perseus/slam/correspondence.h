@@ -9,7 +9,9 @@
 //   2. warp j into i's view by that prediction (only a small residual motion remains: the zoom of
 //      forward motion in a tube is gone);
 //   3. measure the residual with OpenCV's DIS (patch mean-normalised for the moving light);
-//   4. compose: target(x) = prediction(x + residual(x)), averaged over each grid cell.
+//   4. compose: target(x) = prediction(x + residual(x)), averaged over each grid cell (or, with
+//      cell_mean_correction, the cell centre's prediction plus the mean of target(x) −
+//      prediction(x)).
 // Confidence per working pixel: forward–backward consistency of the residual flow, photometric
 // agreement after warping (local-mean removed, robust to the light fall-off), valid-pixel masks
 // of both frames, saturated specular highlights, and the image border; per axis it is further
@@ -44,6 +46,30 @@ struct CorrespondenceOptions {
   // sigma 8 and 32 on cao1 RGB: 1.77 and 1.99%. The photometric term on the normalised image
   // too was worse: cao1 3.45%.)
   double flow_normalization_sigma = 16.0;
+  // > 0: before the flow, undo the light's inverse-square fall-off at the current geometry (each
+  // image linearised with this display gamma, times the squared distance of its points from the
+  // camera, re-encoded; j's then normalised in i's view). The fall-off is a brightness pattern
+  // that moves with the camera and pulls the flow towards zero motion, which shortens the
+  // trajectory (slam/README.md, "Where the short trajectory comes from"). 0: off, the default:
+  // at 2.2 (the usual video encoding; the simulator renders with 1.8) this module's benchmark
+  // improved on the three CAO sequences (RGB 1.77/0.997/0.990 → 1.64/0.904/0.924% of the path,
+  // RGB-D Sim3 0.147/0.104/0.092 → 0.111/0.086/0.069 mm) but not on BPH (RGB 3.27/3.28 →
+  // 5.46/5.38%, RGB-D 0.253/0.590 → 0.609/0.501 mm).
+  double light_falloff_gamma = 0.0;
+  // Gaussian blur (working pixels) of the squared-distance fields: unblurred, their steps at depth
+  // edges are patterns fixed to the current geometry, which hold the flow to the prediction
+  // (bph1 with the exact prior lost its shape: ATE 1.51 mm).
+  double light_falloff_blur = 4.0;
+  // A cell's target: false, the mean of its kept pixels' targets; true, the prediction of its
+  // centre plus the mean of its kept pixels' corrections (target − own prediction). Where only
+  // part of a cell is kept (its pixels leave j's view, fail the forward–backward check, ...) the
+  // mean target lies on the kept side of the cell, and near the border of j that side is the
+  // inner one, which shortens forward motion: with the exact depth as prior the trajectory's
+  // scale error (ground truth / estimate) goes from 1.0130 to 1.0110 on cao1 and 1.0461 to
+  // 1.0363 on bph1 (SE3 ATE 0.248 → 0.209 and 0.490 → 0.420 mm). Not the default: with the
+  // learned demo models `perseus bench`'s RGB-D trajectories came out worse on five of six
+  // sequences (ATE 0.184/0.265/0.165/0.218/0.354/0.810 → 0.208/0.262/0.184/0.271/0.368/0.861 mm).
+  bool cell_mean_correction = false;
   // Measure the backward residual flow too and drop pixels whose round trip misses by more than
   // fb_threshold_px (working pixels).
   bool forward_backward = true;

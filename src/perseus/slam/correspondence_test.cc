@@ -228,6 +228,55 @@ TEST(FlowCorrespondence, GainNormalisationRemovesTheBiasOfASmoothLightingChange)
   EXPECT_GT(normalised.fraction_weighted, 0.5);
 }
 
+// The light at the tip: brightness falls off with the squared distance. Undoing it
+// (light_falloff_gamma) at the exact geometry must keep the targets of a forward motion where they
+// are. (On this well-textured wall the fall-off does not bias the plain flow either; on the
+// simulator's phantoms it does, see slam/README.md and perseus_slam_flow_bias.)
+TEST(FlowCorrespondence, UndoingTheLightFalloffKeepsExactTargets) {
+  Rng rng = testing::TestRng();
+  Pair p = MakePair(rng, SE3(Mat3::Identity(), Vec3(0.02, 0.0, 0.35)), 0.6);
+  const double gamma = 2.2;
+  for (auto [img, depth] : {std::pair{&p.img0, &p.depth0}, std::pair{&p.img1, &p.depth1}}) {
+    cv::Mat out(img->size(), CV_8UC3);
+    for (int y = 0; y < img->rows; ++y)
+      for (int x = 0; x < img->cols; ++x) {
+        const double px = (x - 95.5) / 110.0, py = (y - 95.5) / 110.0;
+        const double d2 = std::pow(depth->at<float>(y, x), 2) * (1 + px * px + py * py);
+        for (int c = 0; c < 3; ++c) {
+          const double linear = std::pow(img->at<cv::Vec3b>(y, x)[c] / 255.0, gamma) * 0.6 / d2;
+          out.at<cv::Vec3b>(y, x)[c] =
+              cv::saturate_cast<uchar>(255.0 * std::pow(std::min(1.0, linear), 1 / gamma));
+        }
+      }
+    *img = out;
+  }
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  auto share_of_motion = [&](double falloff_gamma) {
+    CorrespondenceOptions o;
+    o.light_falloff_gamma = falloff_gamma;
+    auto est = CreateFlowCorrespondence(p.grid, o);
+    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+    const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+    double along = 0, norm2 = 0;
+    for (int v = 0, k = 0; v < p.grid.height; ++v)
+      for (int u = 0; u < p.grid.width; ++u, ++k) {
+        if (m.weight[k].minCoeff() < 0.3 || !truth[k].allFinite()) continue;
+        const Eigen::Vector2d d = (truth[k] - Eigen::Vector2f(u, v)).cast<double>();
+        along += (m.target[k] - Eigen::Vector2f(u, v)).cast<double>().dot(d);
+        norm2 += d.squaredNorm();
+      }
+    return norm2 > 0 ? along / norm2 : 0.0;
+  };
+  const double plain = share_of_motion(0.0), undone = share_of_motion(gamma);
+  std::printf(
+      "fall-off of a light at the camera: targets carry %.4f of the motion, %.4f with "
+      "the fall-off undone\n",
+      plain, undone);
+  EXPECT_NEAR(plain, 1.0, 0.02);
+  EXPECT_NEAR(undone, 1.0, 0.02);
+}
+
 TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   // Motion-only BA with the dense photometric term alone (no flow) pulls a perturbed pose back.
   Rng rng = testing::TestRng();
@@ -260,6 +309,63 @@ TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   std::printf("photometric pose error %.5f -> %.5f (cost %.3g -> %.3g)\n", e0, e1, s.initial_cost,
               s.final_cost);
   EXPECT_LT(e1, 0.2 * e0);
+}
+
+// Cells near the rim of j's valid region (forward motion carries their pixels out of it): the
+// black surround of the flow images was an edge the flow followed, and the mean of a cell's kept
+// pixels' targets lies on their side of the cell; both put the targets near the rim inwards,
+// which shortens forward motion. The surround is now neutral; `cell_mean_correction` gives each
+// cell its centre's target.
+TEST(FlowCorrespondence, TargetsNearTheRimOfTheValidRegionAreNotPulledInwards) {
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(Mat3::Identity(), Vec3(0.0, 0.0, 0.3)));
+  cv::Mat valid1(p.img1.size(), CV_8U, cv::Scalar(0));
+  const double radius_px = 76.0;
+  cv::circle(valid1, cv::Point(96, 96), static_cast<int>(radius_px), cv::Scalar(255), cv::FILLED);
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  // Cells whose targets lie in a band at the rim of j's circle (radius in grid pixels).
+  const double rim = radius_px / 8.0;
+  const Eigen::Vector2f centre(static_cast<float>(p.grid.cx), static_cast<float>(p.grid.cy));
+  struct RimErrors {
+    size_t cells = 0;
+    double median = 0, radial = 0;
+  };
+  auto rim_errors = [&](bool cell_mean_correction) {
+    CorrespondenceOptions o;
+    o.cell_mean_correction = cell_mean_correction;
+    auto est = CreateFlowCorrespondence(p.grid, o);
+    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, valid1, p.grid, o);
+    const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+    RimErrors r;
+    std::vector<double> err;
+    for (int k = 0; k < p.grid.size(); ++k) {
+      if (m.weight[k].minCoeff() <= 0 || !truth[k].allFinite()) continue;
+      const Eigen::Vector2f out = truth[k] - centre;
+      if (out.norm() < rim - 2.5 || out.norm() > rim + 0.8) continue;
+      r.radial += (m.target[k] - truth[k]).dot(out.normalized());
+      err.push_back((m.target[k] - truth[k]).norm());
+    }
+    r.cells = err.size();
+    if (err.empty()) return r;
+    std::sort(err.begin(), err.end());
+    r.median = err[err.size() / 2];
+    r.radial /= err.size();
+    return r;
+  };
+  const RimErrors mean_target = rim_errors(false), corrected = rim_errors(true);
+  std::printf(
+      "rim cells: %zu, median error %.3f / %.3f, mean radial %+.3f / %+.3f grid px "
+      "(mean target / centre + mean correction)\n",
+      mean_target.cells, mean_target.median, corrected.median, mean_target.radial,
+      corrected.radial);
+  // With the black surround (mean target): 23 cells kept, median 0.52, radial −0.46.
+  ASSERT_GE(mean_target.cells, 60u);
+  EXPECT_LT(mean_target.median, 0.3);
+  EXPECT_GT(mean_target.radial, -0.4);
+  EXPECT_LT(corrected.median, 0.2);
+  EXPECT_GT(corrected.radial, -0.27);
+  EXPECT_LT(std::abs(corrected.radial), std::abs(mean_target.radial));
 }
 
 TEST(FlowCorrespondence, MasksInvalidPixelsAndHighlights) {
