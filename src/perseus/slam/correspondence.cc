@@ -81,14 +81,27 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     map_x_.create(H, W, CV_32F);
     map_y_.create(H, W, CV_32F);
     map_ok_.create(H, W, CV_32F);
+    // With light_falloff_gamma: the squared distances of each pixel's point from i and from j.
+    const bool falloff = opt_.light_falloff_gamma > 0;
+    if (falloff) {
+      dist2_i_.create(H, W, CV_32F);
+      dist2_j_.create(H, W, CV_32F);
+    }
     for (int y = 0; y < H; ++y) {
       const float* r = rho.ptr<float>(y);
       float* mx = map_x_.ptr<float>(y);
       float* my = map_y_.ptr<float>(y);
       float* ok = map_ok_.ptr<float>(y);
+      float* di = falloff ? dist2_i_.ptr<float>(y) : nullptr;
+      float* dj = falloff ? dist2_j_.ptr<float>(y) : nullptr;
       for (int x = 0; x < W; ++x) {
         const Eigen::Vector3f pbar((x - work_.cx) / work_.fx, (y - work_.cy) / work_.fy, 1.0f);
         const Eigen::Vector3f X = R * pbar + r[x] * t;
+        if (falloff) {
+          const float r2 = std::max(r[x], 1e-6f) * std::max(r[x], 1e-6f);
+          di[x] = pbar.squaredNorm() / r2;
+          dj[x] = X.squaredNorm() / r2;
+        }
         if (X.z() < 0.25f) {
           mx[x] = my[x] = -1e4f;
           ok[x] = 0;
@@ -107,7 +120,7 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     const bool normalised = fj.flow.data != fj.gray.data;
     cv::Mat flow_i = fi.flow, flow_j;
     if (normalised && opt_.light_falloff_gamma > 0) {
-      UndoLightFalloff(fi, rho, R, t, &flow_i, &flow_j);
+      UndoLightFalloff(fi, &flow_i, &flow_j);
     } else if (normalised) {
       cv::remap(fj.flow, warped_flow_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
       flow_j = warped_flow_;
@@ -235,25 +248,10 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   // with the camera and pulls the flow towards zero motion where the tissue's own texture is weak
   // (slam/README.md, "Where the short trajectory comes from"). Undone at the current geometry
   // before the flow: i's gray and warped j's gray are linearised (display gamma), multiplied by
-  // the squared distance of each pixel's point from its own camera (i's inverse depth; the warped
-  // point from j), blurred by light_falloff_blur, re-encoded, and gain-normalised in i's view.
-  void UndoLightFalloff(const CorrespondenceFrame& fi, const cv::Mat& rho, const Eigen::Matrix3f& R,
-                        const Eigen::Vector3f& t, cv::Mat* flow_i, cv::Mat* flow_j) {
+  // the squared distance of each pixel's point from its own camera (dist2_i_, dist2_j_ from the
+  // prediction), blurred by light_falloff_blur, re-encoded, and gain-normalised in i's view.
+  void UndoLightFalloff(const CorrespondenceFrame& fi, cv::Mat* flow_i, cv::Mat* flow_j) {
     const int W = work_.width, H = work_.height;
-    dist2_i_.create(H, W, CV_32F);
-    dist2_j_.create(H, W, CV_32F);
-    for (int y = 0; y < H; ++y) {
-      const float* r = rho.ptr<float>(y);
-      float* di = dist2_i_.ptr<float>(y);
-      float* dj = dist2_j_.ptr<float>(y);
-      for (int x = 0; x < W; ++x) {
-        const Eigen::Vector3f pbar((x - work_.cx) / work_.fx, (y - work_.cy) / work_.fy, 1.0f);
-        const Eigen::Vector3f X = R * pbar + r[x] * t;
-        const float r2 = std::max(r[x], 1e-6f) * std::max(r[x], 1e-6f);
-        di[x] = pbar.squaredNorm() / r2;
-        dj[x] = X.squaredNorm() / r2;
-      }
-    }
     if (opt_.light_falloff_blur > 0) {
       cv::GaussianBlur(dist2_i_, dist2_i_, cv::Size(), opt_.light_falloff_blur);
       cv::GaussianBlur(dist2_j_, dist2_j_, cv::Size(), opt_.light_falloff_blur);
