@@ -65,8 +65,8 @@ struct CorrespondenceOptions {
   // part of a cell is kept (its pixels leave j's view, fail the forward–backward check, ...) the
   // mean target lies on the kept side of the cell, and near the border of j that side is the
   // inner one, which shortens forward motion: with the exact depth as prior the trajectory's
-  // scale error (ground truth / estimate) goes from 1.0130 to 1.0110 on cao1 and 1.0461 to
-  // 1.0363 on bph1 (SE3 ATE 0.248 → 0.209 and 0.490 → 0.420 mm). Not the default: with the
+  // scale error (ground truth / estimate) goes from 1.0130 to 1.0110 on cao1 and 1.0452 to
+  // 1.0363 on bph1 (SE3 ATE 0.248 → 0.209 and 0.494 → 0.420 mm). Not the default: with the
   // learned demo models `perseus bench`'s RGB-D trajectories came out worse on five of six
   // sequences (ATE 0.184/0.265/0.165/0.218/0.354/0.810 → 0.208/0.262/0.184/0.271/0.368/0.861 mm).
   bool cell_mean_correction = false;
