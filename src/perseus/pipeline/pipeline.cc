@@ -627,6 +627,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"backend_suppression_radius", field(&o->slam.backend_suppression_radius)},
            {"backend_rounds", field(&o->slam.backend_rounds)},
            {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)},
+           {"backend_light_falloff_gamma", field(&o->slam.backend_light_falloff_gamma)},
            {"finish_threads", field(&o->slam.finish_threads)},
            {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
            {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},

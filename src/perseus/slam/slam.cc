@@ -66,7 +66,7 @@ bool SlamOptions::Check() const {
          window >= 3 && forced_neighbours >= 1 && updates_per_keyframe >= 1 && ba_iterations >= 1 &&
          frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 &&
          prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && queue_capacity > 0 &&
-         max_lost_before_restart >= 1 && finish_threads >= 1;
+         max_lost_before_restart >= 1 && finish_threads >= 1 && backend_light_falloff_gamma >= 0;
 }
 
 class Slam::Impl {
@@ -514,6 +514,12 @@ class Slam::Impl {
     const int threads = std::clamp(opt_.finish_threads, 1, std::max(1, n));
     while (static_cast<int>(helpers_.size()) < threads - 1)
       helpers_.push_back(CreateFlowCorrespondence(grid_, opt_.correspondence));
+    if (opt_.backend_light_falloff_gamma > 0) {
+      CorrespondenceOptions o = opt_.correspondence;
+      o.light_falloff_gamma = opt_.backend_light_falloff_gamma;
+      while (static_cast<int>(backend_.size()) < threads)
+        backend_.push_back(CreateFlowCorrespondence(grid_, o));
+    }
     std::atomic<int> next{0};
     std::mutex mutex;
     std::exception_ptr error;
@@ -527,8 +533,9 @@ class Slam::Impl {
       }
     };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(loop, helpers_[t - 1].get());
-    loop(estimator_.get());
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(loop, backend_.empty() ? helpers_[t - 1].get() : backend_[t].get());
+    loop(backend_.empty() ? estimator_.get() : backend_[0].get());
     for (std::thread& t : pool) t.join();
     if (error) std::rethrow_exception(error);
   }
@@ -765,6 +772,8 @@ class Slam::Impl {
   ResidualFlow track_flow_;  // the last tracking search's flows, against this keyframe
   int64_t track_flow_keyframe_ = -1;
   std::vector<std::unique_ptr<CorrespondenceEstimator>> helpers_;  // more threads at Finish()
+  // With backend_light_falloff_gamma: the estimators of the work at Finish(), one per thread.
+  std::vector<std::unique_ptr<CorrespondenceEstimator>> backend_;
   SE3 last_pose_, prev_pose_;
   bool have_last_ = false, have_velocity_ = false;
   std::vector<std::unique_ptr<Keyframe>> keyframes_;

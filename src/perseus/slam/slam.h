@@ -82,6 +82,12 @@ struct SlamOptions {
   int backend_edges_per_keyframe = 8;  // cap: this × number of keyframes
   int backend_rounds = 3;              // correspondence refinement + BA rounds
   int backend_ba_iterations = 4;
+  // The correspondence of the backend rounds and of the trajectory filler undoes the light's
+  // fall-off at this display gamma (CorrespondenceOptions::light_falloff_gamma; 0: as the
+  // frontend), where the keyframes' depths have settled. Benchmark (2026-12-18, RGB-D, 0 → 2.2):
+  // ATE Sim3 0.147/0.104/0.092/0.253/0.590 → 0.112/0.085/0.076/0.180/0.568 mm (cao1-3, bph1-2);
+  // RGB 1.77/0.997/0.990/3.27/3.28 → 1.87/1.04/0.94/3.08/3.39% of the path.
+  double backend_light_falloff_gamma = 2.2;
 
   // Non-keyframe poses: SE3 interpolation, then motion-only BA against both neighbours.
   bool refine_non_keyframes = true;
