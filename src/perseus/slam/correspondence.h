@@ -50,10 +50,11 @@ struct CorrespondenceOptions {
   // image linearised with this display gamma, times the squared distance of its points from the
   // camera, re-encoded; j's then normalised in i's view). The fall-off is a brightness pattern
   // that moves with the camera and pulls the flow towards zero motion, which shortens the
-  // trajectory (slam/README.md, "Where the short trajectory comes from"). 0: off, the default:
-  // at 2.2 (the usual video encoding; the simulator renders with 1.8) this module's benchmark
-  // improved on the three CAO sequences (RGB 1.77/0.997/0.990 → 1.64/0.904/0.924% of the path,
-  // RGB-D Sim3 0.147/0.104/0.092 → 0.111/0.086/0.069 mm) but not on BPH (RGB 3.27/3.28 →
+  // trajectory (slam/README.md, "Where the short trajectory comes from"). 0: off, the default
+  // here; SlamOptions::backend_light_falloff_gamma turns it on for the backend only. Applied
+  // everywhere at 2.2 (the usual video encoding; the simulator renders with 1.8) this module's
+  // benchmark improved on the three CAO sequences (RGB 1.77/0.997/0.990 → 1.64/0.904/0.924% of the
+  // path, RGB-D Sim3 0.147/0.104/0.092 → 0.111/0.086/0.069 mm) but not on BPH (RGB 3.27/3.28 →
   // 5.46/5.38%, RGB-D 0.253/0.590 → 0.609/0.501 mm).
   double light_falloff_gamma = 0.0;
   // Gaussian blur (working pixels) of the squared-distance fields: unblurred, their steps at depth

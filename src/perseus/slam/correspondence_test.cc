@@ -66,6 +66,16 @@ ForwardEdge MakeForwardEdge(Rng& rng, float rho_scale) {
   return e;
 }
 
+// The edge 0→1 of a pair measured with `options` from inverse depth `rho` (frame 1's valid mask
+// `valid1`, empty = all valid).
+EdgeMeasurement MeasureEdge(const Pair& p, const CorrespondenceOptions& options, const float* rho,
+                            const cv::Mat& valid1 = cv::Mat()) {
+  auto est = CreateFlowCorrespondence(p.grid, options);
+  const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, options);
+  const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, valid1, p.grid, options);
+  return est->Estimate(f0, f1, p.T0, p.T1, rho);
+}
+
 struct Errors {
   double median = 0, fraction_weighted = 0;
 };
@@ -215,10 +225,7 @@ TEST(FlowCorrespondence, GainNormalisationRemovesTheBiasOfASmoothLightingChange)
   auto errors = [&](double sigma) {
     CorrespondenceOptions o;
     o.flow_normalization_sigma = sigma;
-    auto est = CreateFlowCorrespondence(p.grid, o);
-    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
-    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
-    return TargetErrors(est->Estimate(f0, f1, p.T0, p.T1, rho_bad.data()), truth);
+    return TargetErrors(MeasureEdge(p, o, rho_bad.data()), truth);
   };
   const Errors plain = errors(0.0), normalised = errors(8.0);
   std::printf("smooth gain change: median target error %.3f grid px plain, %.3f normalised\n",
@@ -254,10 +261,7 @@ TEST(FlowCorrespondence, UndoingTheLightFalloffKeepsExactTargets) {
   auto share_of_motion = [&](double falloff_gamma) {
     CorrespondenceOptions o;
     o.light_falloff_gamma = falloff_gamma;
-    auto est = CreateFlowCorrespondence(p.grid, o);
-    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
-    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
-    const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+    const EdgeMeasurement m = MeasureEdge(p, o, p.rho0.data());
     double along = 0, norm2 = 0;
     for (int v = 0, k = 0; v < p.grid.height; ++v)
       for (int u = 0; u < p.grid.width; ++u, ++k) {
@@ -333,10 +337,7 @@ TEST(FlowCorrespondence, TargetsNearTheRimOfTheValidRegionAreNotPulledInwards) {
   auto rim_errors = [&](bool cell_mean_correction) {
     CorrespondenceOptions o;
     o.cell_mean_correction = cell_mean_correction;
-    auto est = CreateFlowCorrespondence(p.grid, o);
-    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
-    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, valid1, p.grid, o);
-    const EdgeMeasurement m = est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+    const EdgeMeasurement m = MeasureEdge(p, o, p.rho0.data(), valid1);
     RimErrors r;
     std::vector<double> err;
     for (int k = 0; k < p.grid.size(); ++k) {

@@ -512,13 +512,19 @@ class Slam::Impl {
   template <class Work>
   void ForEachWithEstimator(int n, Work&& work) {
     const int threads = std::clamp(opt_.finish_threads, 1, std::max(1, n));
-    while (static_cast<int>(helpers_.size()) < threads - 1)
-      helpers_.push_back(CreateFlowCorrespondence(grid_, opt_.correspondence));
+    // The estimators: the frontend's and helpers, or with backend_light_falloff_gamma their own.
+    std::vector<CorrespondenceEstimator*> estimators;
     if (opt_.backend_light_falloff_gamma > 0) {
       CorrespondenceOptions o = opt_.correspondence;
       o.light_falloff_gamma = opt_.backend_light_falloff_gamma;
       while (static_cast<int>(backend_.size()) < threads)
         backend_.push_back(CreateFlowCorrespondence(grid_, o));
+      for (int t = 0; t < threads; ++t) estimators.push_back(backend_[t].get());
+    } else {
+      while (static_cast<int>(helpers_.size()) < threads - 1)
+        helpers_.push_back(CreateFlowCorrespondence(grid_, opt_.correspondence));
+      estimators.push_back(estimator_.get());
+      for (int t = 1; t < threads; ++t) estimators.push_back(helpers_[t - 1].get());
     }
     std::atomic<int> next{0};
     std::mutex mutex;
@@ -533,9 +539,8 @@ class Slam::Impl {
       }
     };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back(loop, backend_.empty() ? helpers_[t - 1].get() : backend_[t].get());
-    loop(backend_.empty() ? estimator_.get() : backend_[0].get());
+    for (int t = 1; t < threads; ++t) pool.emplace_back(loop, estimators[t]);
+    loop(estimators[0]);
     for (std::thread& t : pool) t.join();
     if (error) std::rethrow_exception(error);
   }
