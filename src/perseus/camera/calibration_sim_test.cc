@@ -16,13 +16,19 @@ namespace {
 
 struct SimCase {
   int width, height;
+  bool under_water = false;  // the board and the endoscope in water: the refracted rays' model
 };
 
 class CalibrationOnSimulator : public ::testing::TestWithParam<SimCase> {};
 
 TEST_P(CalibrationOnSimulator, RecoversTheTrueFisheye) {
   const SimCase c = GetParam();
-  const FisheyeCamera truth = sim::MakeEndoscopeCamera(c.width, c.height);
+  const FisheyeCamera air = sim::MakeEndoscopeCamera(c.width, c.height);
+  const FisheyeCamera truth = c.under_water ? sim::EffectiveSubmergedCamera(air, 1.333) : air;
+  if (c.under_water) {
+    // The flat port narrows the view: the calibration must find the longer focal length.
+    EXPECT_GT(truth.fx(), 1.3 * air.fx());
+  }
   // The dataset writer's aperture: half the smaller side minus one pixel, around the principal
   // point (RenderOptions::aperture_radius_px = 0).
   const double aperture = std::min(c.width, c.height) / 2.0 - 1.0;
@@ -113,9 +119,11 @@ TEST(BoardPoseOnSimulator, MatchesTheRenderedPoseInEitherCornerOrder) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sizes, CalibrationOnSimulator,
-                         ::testing::Values(SimCase{320, 320}, SimCase{640, 480}),
+                         ::testing::Values(SimCase{320, 320}, SimCase{640, 480},
+                                           SimCase{640, 480, true}),
                          [](const ::testing::TestParamInfo<SimCase>& info) {
-                           return fmt::format("{}x{}", info.param.width, info.param.height);
+                           return fmt::format("{}x{}{}", info.param.width, info.param.height,
+                                              info.param.under_water ? "UnderWater" : "");
                          });
 
 }  // namespace

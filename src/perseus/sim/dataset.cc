@@ -186,6 +186,13 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
     const std::string t = tmp.string() + "/";
 
     WriteCameraCalibration(t + "camera.yaml", seq.camera, 0.0);
+    // Under water the rays bend at the flat port; a camera calibrated with the board under water
+    // (as for any submerged use) is the fisheye model of the refracted rays.
+    const std::optional<FisheyeCamera> water_camera =
+        options.submerged ? std::optional<FisheyeCamera>(EffectiveSubmergedCamera(
+                                seq.camera, seq.render.water.refractive_index))
+                          : std::nullopt;
+    if (water_camera) WriteCameraCalibration(t + "camera_water.yaml", *water_camera, 0.0);
     WriteTum(t + "poses_gt.tum", seq.ct_from_cam);
     WriteRobotLog(t + "robot.csv", seq.base_from_ee);
     WriteTransformYaml(t + "handeye_gt.yaml", "ee_from_cam", seq.ee_from_cam.Matrix(),
@@ -296,7 +303,9 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
       CheckerboardOptions bo = options.board;
       bo.images = options.calib_images;
       bo.seed = MixSeed(options.seed, 0xCA1);
-      const auto boards = RenderCheckerboards(seq.camera, bo, renderer.aperture_radius_px());
+      // Under water the board is too (a calibration made where the endoscope is used).
+      const auto boards = RenderCheckerboards(water_camera ? *water_camera : seq.camera, bo,
+                                              renderer.aperture_radius_px());
       std::ostringstream csv;
       csv << "image,tx_mm,ty_mm,tz_mm,qx,qy,qz,qw,blurred,partial\n";
       for (size_t i = 0; i < boards.size(); ++i) {
@@ -452,7 +461,8 @@ DatasetSummary WriteDataset(const SimulatorOptions& options, const std::string& 
         m << YAML::Key << "particles" << YAML::Value << r.water.particles;
         m << YAML::Key << "note" << YAML::Value
           << "camera.yaml is the in-air calibration; under the flat port the rays follow "
-             "effective_camera (fitted)";
+             "effective_camera (fitted), also written as camera_water.yaml (what a calibration "
+             "with the board under water gives; calib/ is rendered through it)";
         EmitCamera(m, "effective_camera", eff);
         m << YAML::EndMap;
       }

@@ -4,6 +4,9 @@
 //   meta.yaml          phantom, seed, units, sizes, every noise level, board geometry, the robot
 //                      clock offset, base_from_ct, the effective camera under water
 //   camera.yaml        the true (in-air) fisheye calibration
+//   camera_water.yaml  submerged only: the true calibration under water (the fisheye model of
+//                      the rays refracted at the flat port, what calibrating with the board
+//                      under water gives)
 //   timestamps.txt     t_ns of each frame, one per line
 //   rgb/NNNNNN.png     8-bit BGR frames (and video.mp4 with --video)
 //   depth/NNNNNN.tiff  CV_32F z in the camera frame, mm, 0 = no surface / outside the aperture
@@ -17,7 +20,8 @@
 //   handeye_gt.yaml    the hidden ee_from_cam (4x4, mm)
 //   fiducials.csv      five pairs of wall points 8–30 mm apart with their true distances (mm),
 //                      each seen within 20 mm of the camera in several frames
-//   calib/NNNNNN.png   checkerboard images through the same camera, calib/cam_from_board.csv;
+//   calib/NNNNNN.png   checkerboard images through the same camera (under water: the board too,
+//                      through camera_water.yaml's camera), calib/cam_from_board.csv;
 //                      calib/robot.csv: base_from_ee at each view (the robot holding the
 //                      endoscope over a fixed board, kinematic noise), calib/timestamps.txt
 //

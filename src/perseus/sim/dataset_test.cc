@@ -37,6 +37,7 @@ TEST(Dataset, WritesEveryGroundTruthFile) {
   SimulatorOptions o = SmallOptions();
   const DatasetSummary s = WriteDataset(o, dir);
   EXPECT_EQ(s.frames, 8);
+  EXPECT_FALSE(fs::exists(dir + "/camera_water.yaml"));  // in air: one calibration
   EXPECT_GE(s.min_clearance_mm, 1.0);
   for (const char* f :
        {"meta.yaml", "camera.yaml", "timestamps.txt", "poses_gt.tum", "robot.csv",
@@ -141,6 +142,10 @@ TEST(Dataset, SameSeedGivesByteIdenticalFiles) {
     ++files;
   }
   EXPECT_GT(files, 15);
+  // Under water the dataset carries the calibration made under water too.
+  const CameraCalibration air = ReadCameraCalibration(a + "/camera.yaml");
+  const CameraCalibration water = ReadCameraCalibration(a + "/camera_water.yaml");
+  EXPECT_NEAR(water.camera->fx() / air.camera->fx(), 1.33, 0.03);
 }
 
 TEST(Dataset, Png16DepthAndMotionBlurKeepTheGroundTruth) {
