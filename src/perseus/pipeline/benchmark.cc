@@ -45,9 +45,9 @@ const char* MethodName(const BenchRun& r) { return r.sfm ? "SfM" : ModeName(r.mo
 std::string Stamp(const sim::SimulatorOptions& o) {
   return fmt::format(
       "simulator {} phantom {} seed {} frames {} size {}x{} difficulty {} "
-      "submerged {}\n",
+      "submerged {}{}\n",
       sim::kSimulatorVersion, sim::PhantomKindName(o.phantom), o.seed, o.frames, o.width, o.height,
-      sim::DifficultyName(o.difficulty), o.submerged);
+      sim::DifficultyName(o.difficulty), o.submerged, o.submerged ? " camera_water.yaml" : "");
 }
 
 // Renders the sequence unless an identical one is already there.
@@ -130,7 +130,7 @@ BenchRun RunBenchSfm(const BenchSequence& seq, const std::string& data,
   try {
     sfm::SfmOptions o = options.sfm_options;
     o.input = data;
-    o.camera_path = data + "/camera.yaml";
+    o.camera_path = BenchCameraPath(data, seq);
     o.segmentation = options.models_dir + "/perseus_seg_" +
                      std::string(sim::PhantomKindName(seq.phantom)) + ".yaml";
     o.robot_log = data + "/robot.csv";
@@ -172,6 +172,10 @@ BenchRun RunBenchSfm(const BenchSequence& seq, const std::string& data,
 
 }  // namespace
 
+std::string BenchCameraPath(const std::string& data_dir, const BenchSequence& seq) {
+  return data_dir + (seq.submerged ? "/camera_water.yaml" : "/camera.yaml");
+}
+
 sfm::SfmOptions BenchSfmOptions() {
   sfm::SfmOptions o;
   o.source.every = 5;
@@ -210,7 +214,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
       try {
         PipelineOptions p = options.pipeline;
         p.input = data;
-        p.camera_path = data + "/camera.yaml";
+        p.camera_path = BenchCameraPath(data, seq);
         p.segmentation = options.models_dir + "/perseus_seg_" + kind + ".yaml";
         p.mode = mode;
         p.depth = mode == SlamMode::kRgbd ? options.models_dir + "/perseus_depth.yaml" : "";

@@ -28,10 +28,16 @@ struct BenchSequence {
   sim::PhantomKind phantom = sim::PhantomKind::kCao;
   uint64_t seed = 0;
   int frames = 600;
+  // Under water; its runs use the dataset's camera_water.yaml (calibrated under water).
   bool submerged = false;
 };
 
 std::vector<BenchSequence> DefaultBenchSequences();
+
+// The calibration a sequence's runs use: under water the one made with the board under water,
+// camera_water.yaml (the in-air one misplaces every ray by the port's refraction: the focal
+// length under water is about 1.33 times longer); camera.yaml otherwise.
+std::string BenchCameraPath(const std::string& data_dir, const BenchSequence& seq);
 
 // The bench's SfM settings: every 5th frame, sequential matching with an overlap of 5, at most
 // 1,024 SIFT features per frame (matching time grows with its square).

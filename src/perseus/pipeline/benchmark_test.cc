@@ -18,6 +18,16 @@ TEST(BenchSfmOptions, AreValidOnceTheFoldersAreGiven) {
   EXPECT_GT(o.source.every, 1) << "SfM on every frame takes far too long for the bench";
 }
 
+TEST(BenchSequences, TheSubmergedOneRunsWithItsInWaterCalibration) {
+  int submerged = 0;
+  for (const BenchSequence& seq : DefaultBenchSequences()) {
+    EXPECT_EQ(BenchCameraPath("/data/" + seq.name, seq),
+              "/data/" + seq.name + (seq.submerged ? "/camera_water.yaml" : "/camera.yaml"));
+    submerged += seq.submerged;
+  }
+  EXPECT_EQ(submerged, 1);
+}
+
 TEST(BenchTables, AFailedSfmColumnSaysFailedBesideTheSlamNumbers) {
   BenchRun sfm;
   sfm.sequence.name = "cao-1";
