@@ -1,5 +1,5 @@
 set(PERSEUS_MODELS_SRCS model_card.cc network.cc onnx_network.cc input_blob.cc
-  network_models.cc precomputed.cc overlay.cc frame_list.cc)
+  network_models.cc canonical_view.cc precomputed.cc overlay.cc frame_list.cc)
 if(PERSEUS_HAVE_TORCH)
   list(APPEND PERSEUS_MODELS_SRCS torchscript_network.cc)
 else()
@@ -14,7 +14,7 @@ if(PERSEUS_HAVE_TORCH)
   target_link_libraries(perseus_models PRIVATE ${TORCH_LIBRARIES})
 endif()
 
-perseus_test(NAME models SRCS model_card_test.cc network_test.cc models_test.cc
+perseus_test(NAME models SRCS model_card_test.cc network_test.cc models_test.cc canonical_view_test.cc
   precomputed_test.cc
   DEPS perseus::models)
 perseus_benchmark(SRCS models_benchmark.cc DEPS perseus::models)

@@ -11,6 +11,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "perseus/models/canonical_view.h"
 #include "perseus/models/frame_ref.h"
 #include "perseus/models/model_card.h"
 
@@ -31,10 +32,17 @@ class DepthEstimator {
   // results.
   virtual DepthPrediction Estimate(const cv::Mat& bgr, const FrameRef& frame = {}) = 0;
   const ModelCard& card() const { return card_; }
+  // The pinhole intrinsics of the images Estimate will be given (e.g. the rectified camera of
+  // the preprocessing). With a card that gives input.focal_px and a camera whose focal length
+  // differs from it, the prediction's scale comes from the frame resampled to the training focal
+  // length (canonical_view.h). Unset: the model's output as it is.
+  void SetCamera(const ImageIntrinsics& camera) { camera_ = camera; }
+  const ImageIntrinsics& camera() const { return camera_; }
 
  protected:
   explicit DepthEstimator(ModelCard card) : card_(std::move(card)) {}
   ModelCard card_;
+  ImageIntrinsics camera_;
 };
 
 std::unique_ptr<DepthEstimator> CreateDepthEstimator(const ModelCard& card,

@@ -140,6 +140,10 @@ void ModelCard::Validate() const {
     }
     PERSEUS_CHECK(std::isfinite(input_scale) && input_scale > 0,
                   "{}: field 'input.scale': expected a positive number, found {}", p, input_scale);
+    PERSEUS_CHECK(std::isfinite(focal_px) && focal_px >= 0,
+                  "{}: field 'input.focal_px': expected a positive number, found {}", p, focal_px);
+    PERSEUS_CHECK(focal_px == 0 || task == Task::kDepth,
+                  "{}: field 'input.focal_px': only depth models use it", p);
   }
   const bool seg_kind =
       output_kind == OutputKind::kLogits || output_kind == OutputKind::kProbabilities;
@@ -218,6 +222,8 @@ ModelCard ReadModelCard(const std::string& path) {
     card.std = r.Triple(in, "input.", "std");
     const Interpolation area = Interpolation::kArea;
     card.resize = r.Enum<Interpolation>(in, "input.", "resize", kInterpolations, &area);
+    const double no_focal = 0.0;
+    card.focal_px = r.Get<double>(in, "input.", "focal_px", "a positive number", &no_focal);
   }
 
   const YAML::Node out = r.Child(root, "", "output", true);

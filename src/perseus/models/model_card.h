@@ -17,6 +17,10 @@
 //     mean: [0.485, 0.456, 0.406]     # ... then (x - mean[c]) / std[c], c in color_order
 //     std: [0.229, 0.224, 0.225]
 //     resize: area                    # image → input interpolation: area | linear | nearest
+//     focal_px: 56.0                  # depth, optional: the focal length (pixels at the input
+//                                     # size) of the rectified camera the model was trained on;
+//                                     # for a camera with another one the depth's scale comes
+//                                     # from a view resampled to it (canonical_view.h)
 //   output:
 //     kind: logits                    # segmentation: logits | probabilities
 //                                     # depth: depth_mm | depth_m | inverse_depth | relative
@@ -78,6 +82,9 @@ struct ModelCard {
   std::array<double, 3> mean{0.0, 0.0, 0.0};
   std::array<double, 3> std{1.0, 1.0, 1.0};
   Interpolation resize = Interpolation::kArea;
+  // Depth models: focal length of the training camera in pixels at the input size; 0 = not
+  // given (the output is taken as it is, whatever camera the frames come from).
+  double focal_px = 0.0;
 
   OutputKind output_kind = OutputKind::kLogits;
   std::vector<ModelClass> classes;  // segmentation only

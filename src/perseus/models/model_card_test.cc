@@ -44,6 +44,7 @@ TEST(ModelCard, ReadsEveryFieldOfTheFixture) {
   EXPECT_EQ(card.classes[1].rgb[1], 64);
   EXPECT_EQ(card.OutputChannels(), 3);
   EXPECT_EQ(card.resize_back, Interpolation::kLinear);
+  EXPECT_EQ(card.focal_px, 0.0);  // not given: frames are only resized
 
   const ModelCard depth = ReadModelCard(Fixture("tiny_depth_ts.yaml"));
   EXPECT_EQ(depth.task, Task::kDepth);
@@ -82,6 +83,10 @@ TEST(ModelCard, EachBadFieldGivesOneClearError) {
        "field 'output.classes[1].color': expected values in 0..255"},
       {"tiny_seg.yaml", "format: perseus-model-card-1", "format: other",
        "field 'format': expected 'perseus-model-card-1'"},
+      {"tiny_seg.yaml", "  resize: area", "  resize: area\n  focal_px: -3",
+       "field 'input.focal_px': expected a positive number, found -3"},
+      {"tiny_seg.yaml", "  resize: area", "  resize: area\n  focal_px: wide",
+       "field 'input.focal_px': expected a positive number, found 'wide'"},
       {"tiny_depth.yaml", "max_depth_mm: 1000.0", "max_depth_mm: 0.01", "expected 0 <= min < max"},
       {"tiny_depth.yaml", "resize_back: linear", "resize_back: cubic",
        "field 'output.resize_back': expected one of linear | nearest, found 'cubic'"},

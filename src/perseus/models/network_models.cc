@@ -1,6 +1,10 @@
 // Segmenter and DepthEstimator over a Network (ONNX or TorchScript), and the factories.
+#include <algorithm>
+#include <vector>
+
 #include <opencv2/imgproc.hpp>
 
+#include "perseus/models/canonical_view.h"
 #include "perseus/models/depth_estimator.h"
 #include "perseus/models/input_blob.h"
 #include "perseus/models/network.h"
@@ -42,11 +46,46 @@ class NetworkDepthEstimator : public DepthEstimator {
   NetworkDepthEstimator(ModelCard card, std::unique_ptr<Network> net)
       : DepthEstimator(std::move(card)), net_(std::move(net)) {}
   DepthPrediction Estimate(const cv::Mat& bgr, const FrameRef&) override {
+    DepthPrediction d = Predict(bgr);
+    const CanonicalView view(card_, bgr.size(), camera_);
+    if (!view.active()) return d;
+    // The frame's own prediction keeps its detail (the canonical view of a magnified frame has
+    // fewer pixels, and a mirrored surround); its scale comes from the canonical view, where
+    // things have the sizes the model was trained on: the median ratio of the two, where both
+    // are valid (z is the same in both views).
+    const DepthPrediction c = Predict(view.ToCanonical(bgr));
+    cv::Mat weight;
+    c.valid.convertTo(weight, CV_32F, 1.0 / 255.0);
+    const cv::Mat w = view.FromCanonical(weight);
+    const cv::Mat canonical_mm = view.FromCanonical(c.depth_mm);
+    std::vector<float> ratios;
+    ratios.reserve(bgr.total());
+    for (int y = 0; y < bgr.rows; ++y) {
+      const float* wc = w.ptr<float>(y);
+      const float* zc = canonical_mm.ptr<float>(y);
+      const float* z = d.depth_mm.ptr<float>(y);
+      const uchar* ok = d.valid.ptr<uchar>(y);
+      for (int x = 0; x < bgr.cols; ++x) {
+        if (ok[x] && wc[x] > 0.999f) ratios.push_back(zc[x] / z[x]);
+      }
+    }
+    if (ratios.size() < bgr.total() / 10) return d;  // too little overlap to tell
+    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+    d.depth_mm *= ratios[ratios.size() / 2];
+    // Rescaling may take depths out of the card's range.
+    const cv::Mat out = (d.depth_mm < card_.min_depth_mm) | (d.depth_mm > card_.max_depth_mm);
+    d.num_out_of_range += cv::countNonZero(out & d.valid);
+    d.valid.setTo(0, out);
+    d.depth_mm.setTo(0.0f, ~d.valid);
+    return d;
+  }
+
+ private:
+  DepthPrediction Predict(const cv::Mat& bgr) {
     const cv::Mat out = net_->Forward(MakeInputBlob(bgr, card_));
     return DepthFromOutput(Plane(out, 0), card_, bgr.size());
   }
 
- private:
   std::unique_ptr<Network> net_;
 };
 
