@@ -14,6 +14,7 @@ input:
   mean: [0.485, 0.456, 0.406]
   std: [0.229, 0.224, 0.225]
   resize: area
+  focal_px: 55.72
 output:
   kind: depth_mm
   scale: 1.0
@@ -33,8 +34,8 @@ training:
 evaluation:
   test_bph_101: {"frames": 50, "abs_rel": 0.105, "delta_1.25": 0.9116}
   test_bph_102: {"frames": 50, "abs_rel": 0.0968, "delta_1.25": 0.9367}
-  test_bph_sub_103: {"frames": 50, "abs_rel": 0.3051, "delta_1.25": 0.1277}
-  test_bph_sub_106: {"frames": 50, "abs_rel": 0.3345, "delta_1.25": 0.0898}
+  test_bph_sub_103: {"frames": 50, "abs_rel": 0.148, "delta_1.25": 0.8179, "canonical_zoom": 0.511}
+  test_bph_sub_106: {"frames": 50, "abs_rel": 0.1627, "delta_1.25": 0.7477, "canonical_zoom": 0.512}
   test_cao_101: {"frames": 50, "abs_rel": 0.0676, "delta_1.25": 0.977}
   test_cao_102: {"frames": 50, "abs_rel": 0.0914, "delta_1.25": 0.9221}
-  protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask, ground truth depth in (0.5, 200) mm"
+  protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask, ground truth depth in (0.5, 200) mm; submerged sets through their in-water calibration, the depth's scale from the canonical view (input.focal_px) where canonical_zoom is given"

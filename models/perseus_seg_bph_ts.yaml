@@ -34,6 +34,6 @@ training:
 evaluation:
   test_bph_101: {"frames": 50, "iou_left_lobe": 0.9846, "iou_right_lobe": 0.9861, "iou_median_lobe": 0.8443}
   test_bph_102: {"frames": 50, "iou_left_lobe": 0.9806, "iou_right_lobe": 0.9743, "iou_median_lobe": 0.8049}
-  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.976, "iou_right_lobe": 0.9803, "iou_median_lobe": 0.7687}
-  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.9809, "iou_right_lobe": 0.9716, "iou_median_lobe": 0.705}
-  protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask"
+  test_bph_sub_103: {"frames": 50, "iou_left_lobe": 0.964, "iou_right_lobe": 0.9704, "iou_median_lobe": 0.7392}
+  test_bph_sub_106: {"frames": 50, "iou_left_lobe": 0.9663, "iou_right_lobe": 0.9555, "iou_median_lobe": 0.667}
+  protocol: "held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, inside the valid aperture mask; submerged sets through their in-water calibration"

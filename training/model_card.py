@@ -14,7 +14,7 @@ def write_card(path, *, name, task, runtime, model, width, height, output_kind, 
                color_order="RGB", mean=IMAGENET_MEAN, std=IMAGENET_STD, scale=1.0 / 255.0,
                resize="area", resize_back="linear", depth_scale=1.0, depth_shift=0.0,
                min_depth_mm=0.1, max_depth_mm=1000.0, description="", evaluation=None,
-               training=None):
+               training=None, focal_px=None):
     lines = [
         "# PERSEUS model card (src/perseus/models/model_card.h describes every field).",
         "format: perseus-model-card-1",
@@ -35,6 +35,7 @@ def write_card(path, *, name, task, runtime, model, width, height, output_kind, 
         f"  mean: {_flow(mean)}",
         f"  std: {_flow(std)}",
         f"  resize: {resize}",
+    ] + ([f"  focal_px: {focal_px!r}"] if focal_px else []) + [
         "output:",
         f"  kind: {output_kind}",
     ]

@@ -40,6 +40,32 @@ def list_sets(data, prefix_re):
     return sorted(d for d in glob.glob(os.path.join(data, "*")) if re.match(prefix_re, os.path.basename(d)))
 
 
+def rectified_focal(folder):
+    """fx of a prepared set's rectified camera (camera_rectified.yaml), in its pixels."""
+    fs = cv2.FileStorage(os.path.join(folder, "camera_rectified.yaml"), cv2.FILE_STORAGE_READ)
+    return float(fs.getNode("camera_matrix").mat()[0, 0])
+
+
+def canonical_view(img, zoom):
+    """The frame resampled about its centre by `zoom` (canonical / frame focal), as
+    src/perseus/models/canonical_view.cc does: area shrink, sub-pixel shift, mirrored surround.
+    Returns the image and the 2x3 frame -> canonical map."""
+    h, w = img.shape[:2]
+    cx, cy = 0.5 * (w - 1), 0.5 * (h - 1)
+    m = np.array([[zoom, 0, cx - zoom * cx], [0, zoom, cy - zoom * cy]])
+    if zoom < 1:
+        small = cv2.resize(img, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_AREA)
+        sx, sy = small.shape[1] / w, small.shape[0] / h
+        a = np.array([[zoom / sx, 0, m[0, 2] + zoom * (0.5 / sx - 0.5)],
+                      [0, zoom / sy, m[1, 2] + zoom * (0.5 / sy - 0.5)]])
+        out = cv2.warpAffine(small, a, (w, h), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_REFLECT_101)
+    else:
+        out = cv2.warpAffine(img, m, (w, h), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_REFLECT_101)
+    return out, m
+
+
 def load_set(folder, size, full=True):
     """Frames at network size (image: area, as the C++ runtime resizes; targets: nearest) and,
     with `full`, at the full preprocessed size (for evaluation; training does not keep them: a
@@ -118,21 +144,29 @@ def depth_loss(pred_mm, gt_mm, scale_weight=0.0):
     return loss
 
 
-def evaluate_onnx(onnx_path, task, sets, size, k=None):
-    """Runs the exported model through OpenCV DNN exactly as the C++ runtime does."""
+def evaluate_onnx(onnx_path, task, sets, size, k=None, focal_px=None):
+    """Runs the exported model through OpenCV DNN exactly as the C++ runtime does (with
+    `focal_px`, a depth model on a set whose rectified focal length differs by more than 2% takes
+    its scale from the canonical view, as DepthEstimator::SetCamera does in perseus run)."""
     net = cv2.dnn.readNetFromONNX(onnx_path)
+
+    def predict(img):
+        net.setInput(normalise(cv2.resize(img, (size, size), interpolation=cv2.INTER_AREA)[None]).numpy())
+        return net.forward()[0]
+
     results = {}
-    for name, (data, valid) in sets.items():
+    for name, (data, valid, fx) in sets.items():
+        zoom = focal_px * data["img_full"].shape[2] / size / fx if focal_px and fx else 1.0
+        canonical = task == "depth" and abs(zoom - 1) > 0.02
+        log_ratios = []
         inter = np.zeros(k or 1)
         union = np.zeros(k or 1)
         absrel, delta, count = 0.0, 0.0, 0
         times = []
         for i in range(data["img_full"].shape[0]):
             full = data["img_full"][i]
-            small = cv2.resize(full, (size, size), interpolation=cv2.INTER_AREA)
-            net.setInput(normalise(small[None]).numpy())
             t = time.time()
-            out = net.forward()[0]
+            out = predict(full)
             times.append(time.time() - t)
             h, w = full.shape[:2]
             if task.startswith("seg"):
@@ -148,6 +182,14 @@ def evaluate_onnx(onnx_path, task, sets, size, k=None):
                     union[c] += (a | b).sum()
             else:
                 d = cv2.resize(out[0], (w, h), interpolation=cv2.INTER_LINEAR)
+                if canonical:
+                    view, m = canonical_view(full, zoom)
+                    c = cv2.resize(predict(view)[0], (w, h), interpolation=cv2.INTER_LINEAR)
+                    back = cv2.warpAffine(c, m, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                                          borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+                    ok = back > 0
+                    log_ratios.append(np.log(np.median(back[ok] / d[ok])))
+                    d = d * np.exp(np.mean(log_ratios))
                 gt = data["depth_full"][i]
                 m = valid & (gt > 0.5) & (gt < MAX_DEPTH_MM) & np.isfinite(d)
                 ratio = d[m] / gt[m]
@@ -158,6 +200,8 @@ def evaluate_onnx(onnx_path, task, sets, size, k=None):
             results[name] = {"iou": [float(inter[c] / max(union[c], 1)) for c in range(1, k)]}
         else:
             results[name] = {"abs_rel": float(absrel / count), "delta_1.25": float(delta / count)}
+            if canonical:
+                results[name]["canonical_zoom"] = round(zoom, 3)
         results[name]["frames"] = int(data["img_full"].shape[0])
         results[name]["cv_dnn_ms"] = float(np.median(times) * 1e3)
     return results
@@ -295,8 +339,16 @@ def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, 
     test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
     test_dirs = list_sets(args.data, test_re)
     print("test: ", [os.path.basename(d) for d in test_dirs])
-    tests = {os.path.basename(d): load_set(d, size) for d in test_dirs}
-    results = evaluate_onnx(onnx_path, args.task, tests, size, k)
+    tests = {os.path.basename(d): (*load_set(d, size), rectified_focal(d)) for d in test_dirs}
+    # Depth: the training camera's focal length at the network input (the mean of the training
+    # sets' rectified cameras), for frames from another camera (card input.focal_px).
+    focal_px = None
+    if not kind:
+        train_re = r"^(cao|bph)_\d+$"
+        fxs = [rectified_focal(d) for d in list_sets(args.data, train_re)]
+        full = next(iter(tests.values()))[0]["img_full"].shape[2]
+        focal_px = round(float(np.mean(fxs)) * size / full, 2)
+    results = evaluate_onnx(onnx_path, args.task, tests, size, k, focal_px)
     print(json.dumps(results, indent=1))
     evaluation = {}
     for set_name, r in results.items():
@@ -306,9 +358,14 @@ def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, 
         else:
             evaluation[set_name] = {"frames": r["frames"], "abs_rel": round(r["abs_rel"], 4),
                                     "delta_1.25": round(r["delta_1.25"], 4)}
+            if "canonical_zoom" in r:
+                evaluation[set_name]["canonical_zoom"] = r["canonical_zoom"]
     evaluation["protocol"] = ("held-out seeds, ONNX through OpenCV DNN, 384x384 preprocessed frames, "
                               "inside the valid aperture mask" + ("" if kind else
-                              f", ground truth depth in (0.5, {MAX_DEPTH_MM:.0f}) mm"))
+                              f", ground truth depth in (0.5, {MAX_DEPTH_MM:.0f}) mm") +
+                              "; submerged sets through their in-water calibration" + ("" if kind else
+                              ", the depth's scale from the canonical view (input.focal_px) where "
+                              "canonical_zoom is given"))
     for runtime, fname, suffix in (("onnx", name + ".onnx", ""), ("torchscript", name + ".pt", "_ts")):
         common = dict(name=name, runtime=runtime, model=fname, width=size, height=size,
                       resize="area", resize_back="linear", training=training, evaluation=evaluation)
@@ -321,6 +378,7 @@ def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, 
         else:
             write_card(os.path.join(args.out, name + suffix + ".yaml"), task="depth",
                        output_kind="depth_mm", min_depth_mm=0.5, max_depth_mm=500.0,
+                       focal_px=focal_px,
                        description="PERSEUS demo metric depth (mm, z in the rectified camera) for "
                                    "the CAO and BPH phantoms (simulator-trained)", **common)
     print("wrote", os.path.join(args.out, name + ".yaml"))

@@ -127,52 +127,63 @@ TEST(CanonicalView, MapsComeBackToTheFramesGeometry) {
 }
 
 // Through a depth model: with the camera set, its prediction is the model's prediction on the
-// frame itself, scaled by the median ratio of the prediction on the canonical view to it.
+// frame itself times one factor, the running geometric mean over the frames so far of the median
+// ratio of the prediction on the canonical view to it.
 TEST(CanonicalView, DepthModelsTakeTheirScaleFromTheCanonicalView) {
   ModelCard card = ReadModelCard(testing::Fixture("tiny_depth.yaml"));
   const cv::Size size(96, 96);
   card.focal_px = 0.5 * 60.0 * card.input_width / size.width;
   const ImageIntrinsics camera{60.0, 47.5, 47.5};
-  const cv::Mat image = RenderPlane(size, camera.fx, camera.cx, camera.cy);
-  auto plain = CreateDepthEstimator(card);
-  auto viewed = CreateDepthEstimator(card);
-  viewed->SetCamera(camera);
   const CanonicalView view(card, size, camera);
   ASSERT_TRUE(view.active());
-  const DepthPrediction own = plain->Estimate(image);
-  const cv::Mat canonical = view.FromCanonical(plain->Estimate(view.ToCanonical(image)).depth_mm);
-  std::vector<float> ratios;
-  for (int y = 30; y < 66; ++y) {
-    for (int x = 30; x < 66; ++x) {
-      ratios.push_back(canonical.at<float>(y, x) / own.depth_mm.at<float>(y, x));
-    }
-  }
-  std::sort(ratios.begin(), ratios.end());
-  const DepthPrediction d = viewed->Estimate(image);
-  ASSERT_EQ(d.depth_mm.size(), size);
-  int compared = 0;
-  double scale_sum = 0;
+  const cv::Mat first = RenderPlane(size, camera.fx, camera.cx, camera.cy);
+  // A second frame unlike the first: a brightness ramp.
+  cv::Mat second(size, CV_8UC3);
   for (int y = 0; y < size.height; ++y) {
     for (int x = 0; x < size.width; ++x) {
-      if (!d.valid.at<uchar>(y, x) || !own.valid.at<uchar>(y, x)) continue;
-      scale_sum += d.depth_mm.at<float>(y, x) / own.depth_mm.at<float>(y, x);
-      ++compared;
+      second.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>(2 * x + 20), 60, 200 - y);
     }
   }
-  ASSERT_GT(compared, 90 * 90);
-  const double scale = scale_sum / compared;
-  printf("tiny depth model at zoom 0.5: the canonical view scales its depth by %.4f\n", scale);
-  // One factor for the whole map, within the spread of the per-pixel ratios.
-  EXPECT_GT(std::abs(scale - 1.0), 1e-3);
-  EXPECT_GE(scale, ratios.front());
-  EXPECT_LE(scale, ratios.back());
-  for (int y = 0; y < size.height; ++y) {
-    for (int x = 0; x < size.width; ++x) {
-      if (!d.valid.at<uchar>(y, x) || !own.valid.at<uchar>(y, x)) continue;
-      EXPECT_NEAR(d.depth_mm.at<float>(y, x), scale * own.depth_mm.at<float>(y, x),
-                  1e-4 * d.depth_mm.at<float>(y, x));
+  auto plain = CreateDepthEstimator(card);
+  // The factor a prediction carries against the plain one (checking that it is one factor).
+  auto factor = [&](const DepthPrediction& d, const cv::Mat& image) {
+    const DepthPrediction own = plain->Estimate(image);
+    std::vector<double> f;
+    for (int y = 0; y < size.height; ++y) {
+      for (int x = 0; x < size.width; ++x) {
+        if (!d.valid.at<uchar>(y, x) || !own.valid.at<uchar>(y, x)) continue;
+        f.push_back(d.depth_mm.at<float>(y, x) / own.depth_mm.at<float>(y, x));
+      }
     }
-  }
+    EXPECT_GT(f.size(), 90u * 90u);
+    const auto [lo, hi] = std::minmax_element(f.begin(), f.end());
+    EXPECT_NEAR(*lo, *hi, 1e-4 * *hi);
+    return f.empty() ? 0.0 : f[0];
+  };
+  // A frame's own ratio: the median over its pixels.
+  auto own_ratio = [&](const cv::Mat& image) {
+    const DepthPrediction own = plain->Estimate(image);
+    const cv::Mat canonical = view.FromCanonical(plain->Estimate(view.ToCanonical(image)).depth_mm);
+    std::vector<float> r;
+    for (int y = 0; y < size.height; ++y) {
+      for (int x = 0; x < size.width; ++x) {
+        if (own.valid.at<uchar>(y, x))
+          r.push_back(canonical.at<float>(y, x) / own.depth_mm.at<float>(y, x));
+      }
+    }
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    return static_cast<double>(r[r.size() / 2]);
+  };
+  auto viewed = CreateDepthEstimator(card);
+  viewed->SetCamera(camera);
+  const double f1 = factor(viewed->Estimate(first), first);
+  const double f2 = factor(viewed->Estimate(second), second);
+  const double r1 = own_ratio(first), r2 = own_ratio(second);
+  printf("tiny depth model at zoom 0.5: frame ratios %.4f, %.4f; factors %.4f, %.4f\n", r1, r2, f1,
+         f2);
+  EXPECT_GT(std::abs(r1 - r2), 1e-3);  // the frames disagree, so the mean is seen
+  EXPECT_NEAR(f1, r1, 1e-4);
+  EXPECT_NEAR(f2, std::sqrt(r1 * r2), 1e-4);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Segmenter and DepthEstimator over a Network (ONNX or TorchScript), and the factories.
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -69,9 +70,16 @@ class NetworkDepthEstimator : public DepthEstimator {
         if (ok[x] && wc[x] > 0.999f) ratios.push_back(zc[x] / z[x]);
       }
     }
-    if (ratios.size() < bgr.total() / 10) return d;  // too little overlap to tell
-    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
-    d.depth_mm *= ratios[ratios.size() / 2];
+    if (ratios.size() >= bgr.total() / 10) {  // else too little overlap to tell
+      std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+      sum_log_ratio_ += std::log(ratios[ratios.size() / 2]);
+      ++num_ratios_;
+    }
+    if (num_ratios_ == 0) return d;
+    // One factor for the camera, the running geometric mean over the frames so far: a frame's
+    // own ratio flickers (the canonical view sees fewer pixels), and a prior whose scale
+    // flickers from frame to frame misleads SLAM.
+    d.depth_mm *= static_cast<float>(std::exp(sum_log_ratio_ / num_ratios_));
     // Rescaling may take depths out of the card's range.
     const cv::Mat out = (d.depth_mm < card_.min_depth_mm) | (d.depth_mm > card_.max_depth_mm);
     d.num_out_of_range += cv::countNonZero(out & d.valid);
@@ -87,6 +95,8 @@ class NetworkDepthEstimator : public DepthEstimator {
   }
 
   std::unique_ptr<Network> net_;
+  double sum_log_ratio_ = 0.0;  // canonical / own scale, over the frames so far
+  int num_ratios_ = 0;
 };
 
 }  // namespace

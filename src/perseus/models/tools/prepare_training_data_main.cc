@@ -1,8 +1,8 @@
-// perseus_prepare_training_data — turns simulated dataset folders (DESIGN §4: camera.yaml,
-// rgb/, depth/, mask/) into the preprocessed frames the learned models see at run time: the same
-// camera::Preprocessor as SLAM and `perseus infer --camera` (default options, endoscope circle
-// detected from the first frames), applied to the image (bilinear), the depth and the labels
-// (nearest). training/train.py reads the result.
+// perseus_prepare_training_data — turns simulated dataset folders (DESIGN §4: camera.yaml, or
+// camera_water.yaml under water; rgb/, depth/, mask/) into the preprocessed frames the learned
+// models see at run time: the same camera::Preprocessor as SLAM and `perseus infer --camera`
+// (default options, endoscope circle detected from the first frames), applied to the image
+// (bilinear), the depth and the labels (nearest). training/train.py reads the result.
 //
 //   perseus_prepare_training_data --dataset /tmp/sim/cao_1 --out /tmp/prep/cao_1 [--every 2]
 //
@@ -32,10 +32,17 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "Output folder")->required();
   app.add_option("--every", every, "Keep every n-th frame")->check(CLI::PositiveNumber);
   app.add_option("--size", size, "Preprocessed size (square, multiple of 8)");
+  std::string camera;
+  app.add_option("--camera", camera,
+                 "Calibration of the raw frames (default: the dataset's camera_water.yaml when it "
+                 "has one, i.e. under water, else its camera.yaml)");
   CLI11_PARSE(app, argc, argv);
   try {
-    const perseus::CameraCalibration calib =
-        perseus::ReadCameraCalibration(dataset + "/camera.yaml");
+    if (camera.empty()) {
+      camera = dataset +
+               (fs::exists(dataset + "/camera_water.yaml") ? "/camera_water.yaml" : "/camera.yaml");
+    }
+    const perseus::CameraCalibration calib = perseus::ReadCameraCalibration(camera);
     const std::vector<std::string> frames = perseus::models::ListImages(dataset + "/rgb");
     perseus::PreprocessorOptions options;
     options.output_width = options.output_height = size;
@@ -63,8 +70,9 @@ int main(int argc, char** argv) {
       cv::imwrite(out + "/mask/" + stem + ".png", pre.ProcessLabels(mask));
       ++written;
     }
-    std::printf("%s: %d frames -> %s (%dx%d, circle r=%.1f px)\n", dataset.c_str(), written,
-                out.c_str(), size, size, options.circle.radius);
+    std::printf("%s: %d frames -> %s (%dx%d, circle r=%.1f px, %s)\n", dataset.c_str(), written,
+                out.c_str(), size, size, options.circle.radius,
+                fs::path(camera).filename().c_str());
   } catch (const perseus::Error& e) {
     std::fprintf(stderr, "perseus_prepare_training_data: error: %s\n", e.what());
     return 1;
