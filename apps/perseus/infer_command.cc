@@ -141,16 +141,7 @@ void RunInfer(const InferOptions& o) {
                      pre_options.output_height, pre_options.circle.radius);
     // A depth model sees the rectified frames: their focal length, for a model trained with
     // another one (card input.focal_px; as in perseus run).
-    const PinholeCamera& rectified = pre->output_camera();
-    const models::ImageIntrinsics intrinsics{rectified.fx(), rectified.cx(), rectified.cy()};
-    if (depth) depth->SetCamera(intrinsics);
-    const models::CanonicalView view(card, cv::Size(rectified.width(), rectified.height()),
-                                     intrinsics);
-    if (depth && view.active()) {
-      PERSEUS_LOG_INFO(
-          "{}: depth scale from frames resampled to its training focal length (zoom {:.3f})",
-          card.name, view.zoom());
-    }
+    if (depth) models::SetRectifiedCamera(pre->output_camera(), depth.get());
   }
 
   const char* subdirs_seg[] = {"labels", "overlay"};

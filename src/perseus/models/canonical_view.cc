@@ -51,10 +51,10 @@ cv::Mat CanonicalView::FromCanonical(const cv::Mat& map, double fill) const {
   if (!active_) return map;
   PERSEUS_REQUIRE(map.size() == size_, "map is {}x{}, the view was made for {}x{}", map.cols,
                   map.rows, size_.width, size_.height);
-  const int interpolation = map.depth() == CV_8U ? cv::INTER_NEAREST : cv::INTER_LINEAR;
+  PERSEUS_REQUIRE(map.type() == CV_32F, "map must be CV_32F");
   cv::Mat out;
   // out(x) = map(image_to_canonical · x).
-  cv::warpAffine(map, out, image_to_canonical_, size_, interpolation | cv::WARP_INVERSE_MAP,
+  cv::warpAffine(map, out, image_to_canonical_, size_, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
                  cv::BORDER_CONSTANT, cv::Scalar::all(fill));
   return out;
 }

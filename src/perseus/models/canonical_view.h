@@ -1,14 +1,14 @@
-// The canonical view: a learned model sees frames at the focal length it was trained for.
+// The canonical view: a frame as the camera a learned depth model was trained for would see it.
 //
-// A network that infers metric depth (or segments by shape) learns the apparent size of things
-// for one camera. A frame from a camera with another focal length, e.g. the same endoscope under
-// water (a flat port narrows the field of view by about the refractive index) or another
-// endoscope, shows everything larger or smaller than in training, and the network's depth scales
-// with it. When the model card gives `input.focal_px` and the caller gives the frame's pinhole
-// intrinsics, the frame is resampled to a pinhole view with the training focal length, centred
-// (same size; the part a narrower view does not fill is a mirrored continuation of the frame),
-// the model runs on that, and its maps are resampled back. Depth needs no rescaling: the
-// canonical view is the same camera centre and the same z.
+// A network that infers metric depth learns the apparent size of things for one camera. A frame
+// from a camera with another focal length, e.g. the same endoscope under water (a flat port
+// narrows the field of view by about the refractive index) or another endoscope, shows
+// everything larger or smaller than in training, and the network's depth scales with it. When the
+// model card gives `input.focal_px` and the caller gives the frame's pinhole intrinsics, the frame
+// can be resampled to a pinhole view with the training focal length, centred (same size; the part
+// a narrower view does not fill is a mirrored continuation of the frame), and a map the model
+// gives on it resampled back. z is the same in both views (same camera centre). The depth
+// estimators use it for the scale of their predictions (network_models.cc).
 //
 //   CanonicalView view(card, bgr.size(), {fx, cx, cy});
 //   cv::Mat input = view.ToCanonical(bgr);        // what the network sees
@@ -45,9 +45,8 @@ class CanonicalView {
 
   // The image (any type) resampled to the canonical view; itself when inactive.
   cv::Mat ToCanonical(const cv::Mat& image) const;
-  // A map (CV_32F or CV_8U) in the canonical view back to the image's geometry; `fill` where the
-  // canonical view did not see the image (only when zoom > 1). Linear interpolation for CV_32F,
-  // nearest for CV_8U.
+  // A CV_32F map in the canonical view back to the image's geometry (linear interpolation);
+  // `fill` where the canonical view did not see the image (only when zoom > 1).
   cv::Mat FromCanonical(const cv::Mat& map, double fill = 0.0) const;
 
  private:

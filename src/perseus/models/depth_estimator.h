@@ -11,6 +11,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "perseus/camera/camera_model.h"
 #include "perseus/models/canonical_view.h"
 #include "perseus/models/frame_ref.h"
 #include "perseus/models/model_card.h"
@@ -35,9 +36,9 @@ class DepthEstimator {
   // The pinhole intrinsics of the images Estimate will be given (e.g. the rectified camera of
   // the preprocessing). With a card that gives input.focal_px and a camera whose focal length
   // differs from it, the prediction's scale comes from the frame resampled to the training focal
-  // length (canonical_view.h). Unset: the model's output as it is.
+  // length, averaged over the frames so far (canonical_view.h). Unset: the model's output as it
+  // is. Precomputed results ignore it.
   void SetCamera(const ImageIntrinsics& camera) { camera_ = camera; }
-  const ImageIntrinsics& camera() const { return camera_; }
 
  protected:
   explicit DepthEstimator(ModelCard card) : card_(std::move(card)) {}
@@ -49,6 +50,10 @@ std::unique_ptr<DepthEstimator> CreateDepthEstimator(const ModelCard& card,
                                                      const ModelOptions& options = {});
 std::unique_ptr<DepthEstimator> LoadDepthEstimator(const std::string& card_path,
                                                    const ModelOptions& options = {});
+
+// SetCamera with a rectified pinhole camera (what perseus run and perseus infer --camera give the
+// model), saying in the log when the frames' focal length differs from the model's.
+void SetRectifiedCamera(const PinholeCamera& rectified, DepthEstimator* depth);
 
 // Converts a raw depth map (CV_32F, any size; the card's output kind and scale) to millimetres,
 // masks and counts NaN/inf/out-of-range values, and resizes back to image_size with

@@ -12,6 +12,7 @@
 #include "perseus/models/precomputed.h"
 #include "perseus/models/segmenter.h"
 #include "perseus/util/check.h"
+#include "perseus/util/logging.h"
 
 namespace perseus::models {
 namespace {
@@ -242,6 +243,18 @@ std::unique_ptr<DepthEstimator> CreateDepthEstimator(const ModelCard& card,
 std::unique_ptr<DepthEstimator> LoadDepthEstimator(const std::string& card_path,
                                                    const ModelOptions& options) {
   return CreateDepthEstimator(ReadModelCard(card_path), options);
+}
+
+void SetRectifiedCamera(const PinholeCamera& rectified, DepthEstimator* depth) {
+  const ImageIntrinsics intrinsics{rectified.fx(), rectified.cx(), rectified.cy()};
+  depth->SetCamera(intrinsics);
+  const CanonicalView view(depth->card(), cv::Size(rectified.width(), rectified.height()),
+                           intrinsics);
+  if (view.active()) {
+    PERSEUS_LOG_INFO(
+        "{}: depth scale from frames resampled to its training focal length (zoom {:.3f})",
+        depth->card().name, view.zoom());
+  }
 }
 
 }  // namespace perseus::models

@@ -252,20 +252,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   const Preprocessor pre(*calib.camera, pre_options);
   // The depth model sees the rectified frames: their focal length, for a model trained with
   // another one (card input.focal_px).
-  const PinholeCamera& rectified = pre.output_camera();
-  const models::ImageIntrinsics intrinsics{rectified.fx(), rectified.cx(), rectified.cy()};
-  auto set_camera = [&](models::DepthEstimator* model) {
-    model->SetCamera(intrinsics);
-    const models::CanonicalView view(model->card(), cv::Size(rectified.width(), rectified.height()),
-                                     intrinsics);
-    if (view.active()) {
-      PERSEUS_LOG_INFO(
-          "{}: depth scale from frames resampled to its training focal length "
-          "(zoom {:.3f})",
-          model->card().name, view.zoom());
-    }
-  };
-  if (depth && !depth_precomputed) set_camera(depth.get());
+  if (depth && !depth_precomputed) models::SetRectifiedCamera(pre.output_camera(), depth.get());
   Stages stages{&options, &pre, depth.get(), depth_precomputed, first.image.size()};
 
   slam::SlamOptions slam_options = options.slam;
