@@ -35,6 +35,9 @@ struct Keyframe {
   SE3 world_from_cam;
   std::vector<float> inv_depth;
   std::vector<float> prior;  // empty: none; entries ≤ 0: missing
+  // Share of the neighbours' priors that agree with the fused prior, per cell, from the last
+  // global BA round (empty: not fused). See KeyframeResult::prior_support.
+  std::vector<float> prior_support;
 };
 
 // A tracked frame that is not (or no longer) a keyframe, kept for the trajectory filler.
@@ -65,8 +68,9 @@ bool SlamOptions::Check() const {
   return stride > 0 && correspondence.Check() && motion_threshold > 0 && warmup_keyframes >= 2 &&
          window >= 3 && forced_neighbours >= 1 && updates_per_keyframe >= 1 && ba_iterations >= 1 &&
          frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 &&
-         prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && queue_capacity > 0 &&
-         max_lost_before_restart >= 1 && finish_threads >= 1 && backend_light_falloff_gamma >= 0;
+         prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && prior_fusion_neighbours >= 0 &&
+         queue_capacity > 0 && max_lost_before_restart >= 1 && finish_threads >= 1 &&
+         backend_light_falloff_gamma >= 0;
 }
 
 class Slam::Impl {
@@ -133,6 +137,9 @@ class Slam::Impl {
       r.inv_depth = cv::Mat(grid_.height, grid_.width, CV_32F);
       for (int p = 0; p < grid_.size(); ++p)
         r.inv_depth.at<float>(p) = static_cast<float>(kf->inv_depth[p] / scale_);
+      if (!kf->prior_support.empty())
+        r.prior_support =
+            cv::Mat(grid_.height, grid_.width, CV_32F, kf->prior_support.data()).clone();
       r.image = kf->image;
       r.valid = kf->valid;
       out.push_back(std::move(r));
@@ -549,15 +556,36 @@ class Slam::Impl {
              const std::map<int64_t, int>& slot, int num_fixed, DenseBAOptions ba, int iterations,
              bool backend = false) {
     std::vector<BAKeyframe> kfs;
-    std::vector<std::vector<float>> scaled_priors(hi - lo);
+    // The priors BA sees: each keyframe's rescaled (prior_scale_freedom), then fused with its
+    // neighbours' (prior_fusion_neighbours), from the whole segment so that the window's first
+    // keyframes have neighbours on both sides too.
+    const int r = backend || opt_.prior_fusion_in_frontend ? opt_.prior_fusion_neighbours : 0;
+    const int n = static_cast<int>(seg.size());
+    const int plo = std::max(0, lo - r), phi = std::min(n, hi + r);
+    std::vector<std::vector<float>> scaled(phi - plo);
+    for (int k = plo; k < phi; ++k) {
+      if (seg[k]->prior.empty()) continue;
+      scaled[k - plo] = opt_.prior_scale_freedom > 0 ? RescaledPrior(*seg[k]) : seg[k]->prior;
+    }
+    std::vector<std::vector<float>> fused(hi - lo);
+    if (r > 0) {
+      for (int k = lo; k < hi; ++k) {
+        if (scaled[k - plo].empty()) continue;
+        std::vector<std::pair<const Keyframe*, const std::vector<float>*>> others;
+        for (int m = std::max(plo, k - r); m < std::min(phi, k + r + 1); ++m)
+          if (m != k && !scaled[m - plo].empty()) others.emplace_back(seg[m], &scaled[m - plo]);
+        fused[k - lo] = FusedPrior(*seg[k], scaled[k - plo], others,
+                                   backend ? &seg[k]->prior_support : nullptr);
+      }
+    }
     for (int k = lo; k < hi; ++k) {
       BAKeyframe b;
       b.world_from_cam = &seg[k]->world_from_cam;
       b.inv_depth = seg[k]->inv_depth.data();
-      b.inv_depth_prior = seg[k]->prior.empty() ? nullptr : seg[k]->prior.data();
-      if (b.inv_depth_prior != nullptr && opt_.prior_scale_freedom > 0) {
-        scaled_priors[k - lo] = RescaledPrior(*seg[k]);
-        b.inv_depth_prior = scaled_priors[k - lo].data();
+      if (!fused[k - lo].empty()) {
+        b.inv_depth_prior = fused[k - lo].data();
+      } else if (!scaled[k - plo].empty()) {
+        b.inv_depth_prior = scaled[k - plo].data();
       }
       b.fixed = k - lo < num_fixed;
       kfs.push_back(b);
@@ -594,6 +622,97 @@ class Slam::Impl {
     std::vector<float> out(kf.prior);
     for (float& v : out)
       if (v > 0) v *= c;
+    return out;
+  }
+
+  // The prior of `kf` fused with its neighbours' (SlamOptions::prior_fusion_neighbours): for
+  // each cell, each neighbour's prior says where kf's ray meets the surface (the point whose
+  // inverse depth in the neighbour is the neighbour's prior where it projects). The fused prior is
+  // kf's current inverse depth times the mean in log of the ratios those inverse depths have to
+  // it, kf's own prior's included, without those more than 0.1 from their median. A neighbour
+  // whose estimate does not see kf's point there (occlusion: more than 10% off) has no say.
+  std::vector<float> FusedPrior(
+      const Keyframe& kf, const std::vector<float>& own,
+      const std::vector<std::pair<const Keyframe*, const std::vector<float>*>>& others,
+      std::vector<float>* support) const {
+    constexpr double kOutlier = 0.1, kSamePoint = 0.1;
+    constexpr double kAgree = 0.02;  // support: within 2% of the fused inverse depth
+    const int w = grid_.width, h = grid_.height;
+    auto bilinear = [w, h](const std::vector<float>& img, double x, double y, float* out) {
+      const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) return false;
+      const double ax = x - x0, ay = y - y0;
+      const float a = img[y0 * w + x0], b = img[y0 * w + x0 + 1], c = img[(y0 + 1) * w + x0],
+                  d = img[(y0 + 1) * w + x0 + 1];
+      if (!(a > 0 && b > 0 && c > 0 && d > 0)) return false;
+      *out = static_cast<float>((1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * c + ax * d));
+      return true;
+    };
+    // Per cell: the log ratios of the priors (kf's own first), at most 1 + others.size().
+    const int n = grid_.size();
+    const int stride = 1 + static_cast<int>(others.size());
+    std::vector<double> logs(static_cast<size_t>(n) * stride);
+    std::vector<int> count(n, 0);
+    for (int p = 0; p < n; ++p)
+      if (own[p] > 0 && kf.inv_depth[p] > 0)
+        logs[p * stride + count[p]++] = std::log(own[p] / kf.inv_depth[p]);
+    for (const auto& [m, prior_m] : others) {
+      const SE3 m_from_kf = m->world_from_cam.Inverse() * kf.world_from_cam;
+      const Mat3 rot = m_from_kf.rotation_matrix();
+      const Vec3 t = m_from_kf.translation();
+      for (int v = 0, p = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u, ++p) {
+          if (count[p] == 0) continue;
+          // kf's point at inverse depth r seen from m, times r: R (x, y, 1) + r t.
+          const double rho = kf.inv_depth[p];
+          const Vec3 ray = rot * Vec3((u - grid_.cx) / grid_.fx, (v - grid_.cy) / grid_.fy, 1.0);
+          auto project = [&](double r, double* x, double* y) {
+            const Vec3 q = ray + r * t;
+            if (q.z() < 0.25) return false;
+            *x = grid_.fx * q.x() / q.z() + grid_.cx;
+            *y = grid_.fy * q.y() / q.z() + grid_.cy;
+            return true;
+          };
+          double x = 0, y = 0;
+          float est_m = 0, prior_at = 0;
+          if (!project(rho, &x, &y) || !bilinear(m->inv_depth, x, y, &est_m)) continue;
+          const double expected = rho / (ray.z() + rho * t.z());  // kf's point seen from m
+          if (std::abs(est_m - expected) > kSamePoint * expected) continue;
+          // Where kf's ray meets the surface m's prior describes: the r whose point has m's
+          // prior as its inverse depth in m, 1 / (ray_z / r + t_z) = prior (two fixed-point steps,
+          // the prior sampled again where that point projects).
+          double r = rho;
+          bool ok = true;
+          for (int it = 0; it < 2 && ok; ++it) {
+            ok = project(r, &x, &y) && bilinear(*prior_m, x, y, &prior_at);
+            const double den = 1.0 / prior_at - t.z();
+            ok = ok && den > 0 && ray.z() > 0;
+            if (ok) r = ray.z() / den;
+          }
+          if (!ok || !(r > 0)) continue;
+          logs[p * stride + count[p]++] = std::log(r / rho);
+        }
+    }
+    if (support != nullptr) support->assign(n, 0.0f);
+    std::vector<float> out(own);
+    for (int p = 0; p < n; ++p) {
+      if (count[p] == 0) continue;
+      double* l = &logs[p * stride];
+      std::vector<double> sorted(l, l + count[p]);
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double med = sorted[sorted.size() / 2];
+      double sum = 0;
+      int cnt = 0;
+      for (int k = 0; k < count[p]; ++k)
+        if (std::abs(l[k] - med) <= kOutlier) sum += l[k], ++cnt;
+      const double fused = sum / cnt;
+      out[p] = static_cast<float>(kf.inv_depth[p] * std::exp(fused));
+      if (support != nullptr && count[p] > 1) {
+        int agree = 0;
+        for (int k = 1; k < count[p]; ++k) agree += std::abs(l[k] - fused) <= kAgree;
+        (*support)[p] = static_cast<float>(agree) / static_cast<float>(count[p] - 1);
+      }
+    }
     return out;
   }
 

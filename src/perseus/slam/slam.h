@@ -121,6 +121,15 @@ struct SlamOptions {
   // lower on all six (cao-1 0.214 → 0.184 mm, bph-sub 0.869 → 0.810), registration RMSE lower on
   // four; 0.3 and 0.8 were each worse somewhere. For a depth sensor's prior set it to 0.
   double prior_scale_freedom = 0.5;
+  // RGB-D: before each BA of the global BA, fuse each keyframe's prior with the priors of up to
+  // this many keyframes before and after it, transferred through the current geometry (0 = off):
+  // a depth model's (or sensor's) errors differ from view to view, BA ties each keyframe's depth
+  // only to its own prior, and the fused prior averages them. On this module's benchmark (prior
+  // with 5% smooth noise per frame) the keyframe depth error after scale goes from 3.3–4.0% to
+  // 2.5–3.0% (slam/README.md). In the frontend as well (prior_fusion_in_frontend) it costs
+  // 4–11 ms per frame on `perseus bench` (25-keyframe window) for no better depth.
+  int prior_fusion_neighbours = 3;
+  bool prior_fusion_in_frontend = false;
 
   bool threaded = false;
   size_t queue_capacity = 8;
@@ -166,6 +175,12 @@ struct KeyframeResult {
   cv::Mat inv_depth;   // CV_32F grid, 1 / output unit
   cv::Mat image;       // the SLAM input image
   cv::Mat valid;       // CV_8U valid-pixel mask of the input (empty: all valid)
+  // CV_32F grid (empty where the priors were not fused): per cell, the share of the neighbouring
+  // keyframes' priors that agree within 2% with the fused prior (SlamOptions::
+  // prior_fusion_neighbours), 0 where none sees the cell or the keyframe has no prior there. Fused
+  // priors make neighbouring keyframes' depths agree with one another; this says whether the priors
+  // themselves did.
+  cv::Mat prior_support;
 };
 
 struct SlamTiming {

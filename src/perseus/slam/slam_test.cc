@@ -160,6 +160,7 @@ TEST(Slam, PerKeyframePriorScaleAbsorbsScaleFlicker) {
   auto run = [&](double freedom) {
     SlamOptions o = TestOptions();
     o.prior_scale_freedom = freedom;
+    o.prior_fusion_neighbours = 0;  // the scale freedom alone (fusion averages flicker too)
     Slam slam(s.camera, o);
     for (size_t k = 0; k < s.images.size(); ++k)
       slam.Track({s.images[k], s.depths[k] * (10.0 * flicker[k]), {}, s.t_ns[k], {}});
@@ -181,6 +182,59 @@ TEST(Slam, PerKeyframePriorScaleAbsorbsScaleFlicker) {
       fixed.ate, free.ate, fixed.scale, free.scale, fixed.spread, free.spread);
   EXPECT_LT(free.spread, fixed.spread);
   EXPECT_LT(free.ate, fixed.ate);
+}
+
+// A learned depth model's error differs from view to view. Fusing each keyframe's prior with its
+// neighbours' (SlamOptions::prior_fusion_neighbours) averages the errors of several views: with
+// an independent smooth 6% error field on every frame's prior the keyframes' depth comes out
+// closer to the truth than with each keyframe's own prior.
+TEST(Slam, FusingNeighbouringPriorsAveragesTheirErrors) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(60, rng);
+  std::vector<cv::Mat> priors;
+  for (const cv::Mat& depth : s.depths) {
+    cv::Mat coarse(6, 6, CV_32F), field;
+    for (int i = 0; i < 36; ++i) coarse.at<float>(i) = static_cast<float>(rng.Normal(0, 0.06));
+    cv::resize(coarse, field, depth.size(), 0, 0, cv::INTER_CUBIC);
+    priors.push_back(depth.mul(1.0f + field) * 10.0);
+  }
+  // Keyframe depth error after one scale, Sim3 ATE (mm), mean prior support.
+  auto run = [&](int neighbours, bool exact = false) {
+    SlamOptions o = TestOptions();
+    o.prior_fusion_neighbours = neighbours;
+    Slam slam(s.camera, o);
+    for (size_t k = 0; k < s.images.size(); ++k)
+      slam.Track({s.images[k], exact ? s.depths[k] * 10.0 : priors[k], {}, s.t_ns[k], {}});
+    slam.Finish();
+    std::vector<double> ratios, error;
+    double support = 0;
+    int cells = 0;
+    for (const KeyframeResult& kf : slam.keyframes()) {
+      const std::vector<double> r = DepthRatios(kf, s);
+      ratios.insert(ratios.end(), r.begin(), r.end());
+      EXPECT_EQ(kf.prior_support.empty(), neighbours == 0);
+      for (auto it = kf.prior_support.begin<float>(); it != kf.prior_support.end<float>(); ++it) {
+        EXPECT_TRUE(*it >= 0 && *it <= 1) << *it;
+        support += *it, ++cells;
+      }
+    }
+    const double scale = Median(ratios);
+    for (double r : ratios) error.push_back(std::abs(r / scale - 1.0));
+    return std::make_tuple(Median(error), 10.0 * ComputeAte(slam.trajectory(), s, true).rmse,
+                           cells > 0 ? support / cells : 0.0);
+  };
+  const auto [own_error, own_ate, no_support] = run(0);
+  const auto [fused_error, fused_ate, support] = run(3);
+  const auto [exact_error, exact_ate, exact_support] = run(3, true);
+  std::printf("prior support: %.3f with the noisy priors, %.3f with exact ones\n", support,
+              exact_support);
+  // The noisy priors disagree where the exact ones agree.
+  EXPECT_LT(support, 0.8 * exact_support);
+  std::printf(
+      "noisy priors: keyframe depth error %.4f / %.4f, Sim3 ATE %.4f / %.4f mm (own / fused)\n",
+      own_error, fused_error, own_ate, fused_ate);
+  EXPECT_LT(fused_error, 0.8 * own_error);
+  EXPECT_LT(fused_ate, 1.2 * own_ate);
 }
 
 // A depth source in place of a per-frame prior is asked only for the frames that become
