@@ -17,7 +17,8 @@ bool SegmentedMapOptions::Check() const {
   return output_stride >= 1 && guided_radius >= 1 && guided_epsilon > 0 && num_neighbours >= 0 &&
          min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
          max_relative_depth_difference > 0 && min_inverse_depth >= 0 &&
-         max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90;
+         max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90 &&
+         min_prior_support >= 0 && min_prior_support <= 1;
 }
 
 namespace {
@@ -36,6 +37,8 @@ void CheckKeyframe(const MapKeyframe& kf) {
   PERSEUS_CHECK(kf.valid_mask.empty() || (kf.valid_mask.type() == CV_8U &&
                                           kf.valid_mask.cols == w && kf.valid_mask.rows == h),
                 "map: keyframe {}: valid mask must be CV_8U at the image size", kf.id);
+  PERSEUS_CHECK(kf.prior_support.empty() || kf.prior_support.type() == CV_32F,
+                "map: keyframe {}: prior support must be CV_32F", kf.id);
 }
 
 // The median of the positive values of a CV_32F map (0 when there are none).
@@ -61,6 +64,11 @@ cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) 
                       (valid == nullptr || valid[u] != 0);
       dst[u] = ok ? 1.0f / src[u] : 0.0f;
     }
+  }
+  if (!kf.prior_support.empty() && options.min_prior_support > 0) {
+    cv::Mat support;
+    cv::resize(kf.prior_support, support, depth.size(), 0, 0, cv::INTER_NEAREST);
+    depth.setTo(0.0f, support < static_cast<float>(options.min_prior_support));
   }
   const float median = MedianPositive(depth);
   if (median > 0)

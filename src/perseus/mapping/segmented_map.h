@@ -40,6 +40,9 @@ struct MapKeyframe {
   cv::Mat inv_depth;   // CV_32F inverse depth (1 / world units) on any grid; resampled to the image
   cv::Mat labels;      // CV_8U label map (any size; nearest-neighbour to the image), or empty
   cv::Mat valid_mask;  // CV_8U at camera size (non-zero = valid), or empty
+  // CV_32F on any grid (nearest-neighbour to the image), or empty: how far the depth priors of
+  // the views agreed there (slam::KeyframeResult::prior_support), for min_prior_support.
+  cv::Mat prior_support;
 };
 
 struct SegmentedMapOptions {
@@ -68,6 +71,14 @@ struct SegmentedMapOptions {
   // off: one-sided Chamfer 0.53 against 0.61 mm, Hausdorff 5.3 against 6.9 mm, coverage 46
   // against 56%; bph-1 with the previous depth model: Chamfer 0.96 against 2.39 mm.)
   double min_parallax_deg = 3.0;
+  // Where a keyframe has prior_support, pixels where less than this share of the neighbouring
+  // keyframes' depth priors agreed with the fused one are dropped (0.15: at least one of up to
+  // six). Fused priors make neighbouring keyframes agree with one another whatever the priors'
+  // error, and the multi-view test above with them; this keeps its evidence independent. 0 = off.
+  // (`perseus bench` RGB-D with the demo models, fused priors: 0.15 against off, bph-2
+  // segmentation precision 94.6 against 93.0%, Hausdorff 7.6 against 12.1 mm; 0.34 gave 97.3%
+  // but halved the CAO tumour points.)
+  double min_prior_support = 0.15;
 
   bool Check() const;
 };

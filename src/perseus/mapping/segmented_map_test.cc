@@ -113,6 +113,35 @@ TEST(SegmentedMap, MultiViewFilterRemovesAnInconsistentKeyframe) {
   EXPECT_GT(unfiltered.all.size(), map.all.size());
 }
 
+// Where the views' depth priors disagreed (low prior support) the pixels are dropped on request,
+// however well the fused depths agree; keyframes without support are unaffected.
+TEST(SegmentedMap, PixelsWhosePriorsDisagreedAreDroppedOnRequest) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(5);
+  cv::Mat support(12, 12, CV_32F, cv::Scalar(1.0f));
+  support(cv::Rect(0, 0, 6, 12)).setTo(0.2f);  // the left half of keyframe 2's grid
+  kfs[2].prior_support = support;
+  SegmentedMapOptions o;
+  auto count_left_right = [&](const SegmentedMap& map, uint32_t id) {
+    std::pair<size_t, size_t> n{0, 0};
+    for (size_t i = 0; i < map.all.size(); ++i) {
+      if (map.all.keyframes[i] != id) continue;
+      (map.all.pixels[i] % 96 < 48 ? n.first : n.second)++;
+    }
+    return n;
+  };
+  const SegmentedMap all = BuildSegmentedMap(kfs, kClasses, o);  // off by default
+  o.min_prior_support = 0.5;
+  const SegmentedMap supported = BuildSegmentedMap(kfs, kClasses, o);
+  const auto [left_all, right_all] = count_left_right(all, 2);
+  const auto [left, right] = count_left_right(supported, 2);
+  EXPECT_GT(left_all, 500u);
+  EXPECT_EQ(left, 0u);
+  EXPECT_EQ(right, right_all);
+  EXPECT_EQ(count_left_right(supported, 1), count_left_right(all, 1));
+  kfs[2].prior_support = cv::Mat(12, 12, CV_8U);
+  EXPECT_THROW(BuildSegmentedMap(kfs, kClasses, o), Error);
+}
+
 TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {
   std::vector<MapKeyframe> kfs = MakeKeyframes(3);
   // A dark far lumen: a corner of keyframe 1 at inverse depth 0.002 (depth 500, 50× the rest).

@@ -396,6 +396,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     m.image = kf.image;
     m.inv_depth = kf.inv_depth;
     m.valid_mask = kf.valid.empty() ? pre.valid_mask() : kf.valid;
+    m.prior_support = kf.prior_support;
     if (segmenter) {
       Stopwatch sw;
       const models::FrameRef ref{kf.frame_index, kf.t_ns};
@@ -618,6 +619,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"global_ba", field(&o->slam.global_ba)},
            {"prior_weight", field(&o->slam.prior_weight)},
            {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
+           {"prior_fusion_neighbours", field(&o->slam.prior_fusion_neighbours)},
+           {"prior_fusion_in_frontend", field(&o->slam.prior_fusion_in_frontend)},
            {"keyframe_confidence", field(&o->slam.keyframe_confidence)},
            {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
            {"photometric_weight", field(&o->slam.photometric_weight)},
@@ -640,7 +643,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   {"num_neighbours", field(&o->map.num_neighbours)},
                   {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
                   {"max_depth_over_median", field(&o->map.max_depth_over_median)},
-                  {"min_parallax_deg", field(&o->map.min_parallax_deg)}});
+                  {"min_parallax_deg", field(&o->map.min_parallax_deg)},
+                  {"min_prior_support", field(&o->map.min_prior_support)}});
   section("registration", {{"with_scale", field(&o->registration.with_scale)},
                            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
                            {"max_time_offset_ms", [&](const YAML::Node& n) {
