@@ -562,19 +562,24 @@ class Slam::Impl {
     const int r = backend || opt_.prior_fusion_in_frontend ? opt_.prior_fusion_neighbours : 0;
     const int n = static_cast<int>(seg.size());
     const int plo = std::max(0, lo - r), phi = std::min(n, hi + r);
-    std::vector<std::vector<float>> scaled(phi - plo);
+    std::vector<std::vector<float>> rescaled(phi - plo);
+    std::vector<const std::vector<float>*> prior(phi - plo, nullptr);  // null: none
     for (int k = plo; k < phi; ++k) {
       if (seg[k]->prior.empty()) continue;
-      scaled[k - plo] = opt_.prior_scale_freedom > 0 ? RescaledPrior(*seg[k]) : seg[k]->prior;
+      prior[k - plo] = &seg[k]->prior;
+      if (opt_.prior_scale_freedom > 0) {
+        rescaled[k - plo] = RescaledPrior(*seg[k]);
+        prior[k - plo] = &rescaled[k - plo];
+      }
     }
     std::vector<std::vector<float>> fused(hi - lo);
     if (r > 0) {
       for (int k = lo; k < hi; ++k) {
-        if (scaled[k - plo].empty()) continue;
+        if (prior[k - plo] == nullptr) continue;
         std::vector<std::pair<const Keyframe*, const std::vector<float>*>> others;
         for (int m = std::max(plo, k - r); m < std::min(phi, k + r + 1); ++m)
-          if (m != k && !scaled[m - plo].empty()) others.emplace_back(seg[m], &scaled[m - plo]);
-        fused[k - lo] = FusedPrior(*seg[k], scaled[k - plo], others,
+          if (m != k && prior[m - plo] != nullptr) others.emplace_back(seg[m], prior[m - plo]);
+        fused[k - lo] = FusedPrior(*seg[k], *prior[k - plo], others,
                                    backend ? &seg[k]->prior_support : nullptr);
       }
     }
@@ -584,8 +589,8 @@ class Slam::Impl {
       b.inv_depth = seg[k]->inv_depth.data();
       if (!fused[k - lo].empty()) {
         b.inv_depth_prior = fused[k - lo].data();
-      } else if (!scaled[k - plo].empty()) {
-        b.inv_depth_prior = scaled[k - plo].data();
+      } else if (prior[k - plo] != nullptr) {
+        b.inv_depth_prior = prior[k - plo]->data();
       }
       b.fixed = k - lo < num_fixed;
       kfs.push_back(b);
@@ -695,10 +700,11 @@ class Slam::Impl {
     }
     if (support != nullptr) support->assign(n, 0.0f);
     std::vector<float> out(own);
+    std::vector<double> sorted;
     for (int p = 0; p < n; ++p) {
       if (count[p] == 0) continue;
       double* l = &logs[p * stride];
-      std::vector<double> sorted(l, l + count[p]);
+      sorted.assign(l, l + count[p]);
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
       const double med = sorted[sorted.size() / 2];
       double sum = 0;
