@@ -6,6 +6,7 @@ set(REGISTRATION_SRCS
   hand_eye.cc
   board_poses.cc
   trajectory_alignment.cc
+  scale_drift.cc
 )
 perseus_module(NAME registration
   SRCS ${REGISTRATION_SRCS}
@@ -13,7 +14,7 @@ perseus_module(NAME registration
   PRIVATE_DEPS perseus_nanoflann TBB::tbb opencv_imgcodecs)
 
 perseus_test(NAME icp SRCS icp_test.cc point_index_test.cc DEPS perseus::registration)
-perseus_test(NAME alignment SRCS hand_eye_test.cc trajectory_alignment_test.cc
+perseus_test(NAME alignment SRCS hand_eye_test.cc trajectory_alignment_test.cc scale_drift_test.cc
   DEPS perseus::registration opencv_calib3d)
 # Hand-eye on the simulator's calibration sequence (checkerboard views + robot log; a test-only
 # dependency on sim, defined later).
