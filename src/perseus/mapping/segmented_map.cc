@@ -207,6 +207,36 @@ void TransformMap(const Sim3& to_from_map, SegmentedMap* map) {
   for (auto& [label, cloud] : map->per_class) TransformCloud(to_from_map, &cloud);
 }
 
+namespace {
+
+void TransformCloudPerKeyframe(const std::map<uint32_t, Sim3>& to_from_map, PointCloud* cloud) {
+  PERSEUS_REQUIRE(cloud->keyframes.size() == cloud->points.size(),
+                  "the cloud's points do not carry their keyframes");
+  const bool with_normals = cloud->normals.size() == cloud->points.size();
+  uint32_t current = 0;
+  const Sim3* S = nullptr;
+  for (size_t i = 0; i < cloud->points.size(); ++i) {
+    if (S == nullptr || cloud->keyframes[i] != current) {
+      current = cloud->keyframes[i];
+      const auto it = to_from_map.find(current);
+      PERSEUS_REQUIRE(it != to_from_map.end(), "no similarity for keyframe {}", current);
+      S = &it->second;
+    }
+    cloud->points[i] = (*S * cloud->points[i].cast<double>()).cast<float>();
+    if (with_normals) {
+      cloud->normals[i] = (S->rotation() * cloud->normals[i].cast<double>()).cast<float>();
+    }
+  }
+}
+
+}  // namespace
+
+void TransformMapPerKeyframe(const std::map<uint32_t, Sim3>& to_from_map, SegmentedMap* map) {
+  TransformCloudPerKeyframe(to_from_map, &map->all);
+  TransformCloudPerKeyframe(to_from_map, &map->target);
+  for (auto& [label, cloud] : map->per_class) TransformCloudPerKeyframe(to_from_map, &cloud);
+}
+
 std::vector<std::string> WriteSegmentedMap(const std::string& dir, const SegmentedMap& map,
                                            const std::vector<ClassInfo>& classes) {
   EnsureWritableDirectory(dir);

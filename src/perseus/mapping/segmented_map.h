@@ -103,6 +103,10 @@ cv::Mat UpsampleInverseDepth(const MapKeyframe& keyframe, const SegmentedMapOpti
 // Applies a similarity to every point and normal (e.g. base_from_slam, into millimetres).
 void TransformMap(const Sim3& to_from_map, SegmentedMap* map);
 void TransformCloud(const Sim3& to_from_cloud, PointCloud* cloud);
+// Applies each point's own keyframe's similarity (keyed by MapKeyframe::id), e.g. the robot
+// registration with its scale drift (registration::ScaleDrift). Throws PreconditionError for a
+// point whose keyframe has none.
+void TransformMapPerKeyframe(const std::map<uint32_t, Sim3>& to_from_map, SegmentedMap* map);
 
 // Writes map.ply, target.ply and, when there are several target classes, target_<name>.ply
 // into `dir`, each atomically. Returns the paths written.

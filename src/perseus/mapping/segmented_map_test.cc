@@ -196,6 +196,30 @@ TEST(SegmentedMap, TransformAndWriteFiles) {
   EXPECT_EQ(ReadPly(dir + "/map.ply").pixels, map.all.pixels);
 }
 
+TEST(SegmentedMap, EachPointFollowsItsOwnKeyframesSimilarity) {
+  SegmentedMap map = BuildSegmentedMap(MakeKeyframes(4), kClasses);
+  const SegmentedMap before = map;
+  std::map<uint32_t, Sim3> per_keyframe;
+  for (uint32_t id = 0; id < 4; ++id) {
+    per_keyframe[id] = Sim3(
+        20.0 + id, Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * id, Vec3::UnitZ())), Vec3(id, 2, 3));
+  }
+  TransformMapPerKeyframe(per_keyframe, &map);
+  for (const auto* clouds : {&map.all, &map.target, &map.per_class.at(2)}) {
+    const PointCloud& b = clouds == &map.all      ? before.all
+                          : clouds == &map.target ? before.target
+                                                  : before.per_class.at(2);
+    ASSERT_EQ(clouds->size(), b.size());
+    for (size_t i = 0; i < b.size(); i += 97) {
+      const Sim3& S = per_keyframe.at(b.keyframes[i]);
+      EXPECT_TRUE(clouds->points[i].cast<double>().isApprox(S * b.points[i].cast<double>(), 1e-6))
+          << "point " << i << " of keyframe " << b.keyframes[i];
+    }
+  }
+  per_keyframe.erase(3);
+  EXPECT_THROW(TransformMapPerKeyframe(per_keyframe, &map), PreconditionError);
+}
+
 TEST(SegmentedMap, BadKeyframesAreNamed) {
   std::vector<MapKeyframe> kfs = MakeKeyframes(2);
   kfs[1].inv_depth = cv::Mat();

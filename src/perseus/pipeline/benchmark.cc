@@ -319,6 +319,16 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
           [](const BenchRun& r) { return Fmt(r.summary.registration.base_from_slam.scale(), 4); });
   add_reg("clock offset found (ms)",
           [](const BenchRun& r) { return Fmt(r.summary.registration.time_offset_ns * 1e-6, 1); });
+  add_reg("scale drift vs robot (%)", [](const BenchRun& r) {
+    const auto& d = r.summary.scale_drift;
+    return r.summary.scale_drift_corrected
+               ? fmt::format("{:+.1f} / {:+.1f}", 100 * (d.min_scale - 1), 100 * (d.max_scale - 1))
+               : std::string("—");
+  });
+  add_reg("RMSE after drift correction (mm)", [](const BenchRun& r) {
+    return r.summary.scale_drift_corrected ? Fmt(r.summary.scale_drift.rmse_after_mm, 3)
+                                           : std::string("—");
+  });
 
   auto render = [&](const std::string& title, const std::vector<std::vector<std::string>>& body) {
     std::vector<size_t> width(header.size(), 0);

@@ -55,6 +55,7 @@ void PipelineOptions::Validate() const {
   PERSEUS_CHECK(slam.Check(), "run: invalid SLAM options");
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
   PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
+  PERSEUS_CHECK(scale_drift.Check(), "run: invalid scale drift options");
   PERSEUS_CHECK(model_threads >= 1 && queue_capacity >= 1, "run: invalid thread options");
 }
 
@@ -425,7 +426,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
 
   // --- Registration to the robot: the map and trajectory into the base frame, in mm.
   Trajectory trajectory = slam.trajectory();
-  Sim3 out_from_slam;  // identity unless registered
+  Sim3 out_from_slam;                           // identity unless registered
+  std::map<uint32_t, Sim3> keyframe_from_slam;  // per keyframe id, with the scale drift
   summary.metric = slam.metric();
   summary.frame = slam.metric() ? "SLAM (mm, from the depth prior)" : "SLAM (arbitrary units)";
   if (!options.robot_log.empty()) {
@@ -437,12 +439,34 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     summary.registered = true;
     summary.metric = true;
     summary.frame = "robot base (mm)";
-    mapping::TransformMap(out_from_slam, &map);
     std::vector<StampedPose> poses = trajectory.poses();
+    if (options.scale_drift.enabled) {
+      summary.scale_drift = registration::FitScaleDrift(trajectory, robot, ee_from_cam,
+                                                        summary.registration, options.scale_drift);
+      summary.scale_drift_corrected = true;
+      for (const auto& kf : kfs) {
+        keyframe_from_slam[static_cast<uint32_t>(kf.frame_index)] = summary.scale_drift.At(kf.t_ns);
+      }
+      mapping::TransformMapPerKeyframe(keyframe_from_slam, &map);
+      std::vector<StampedPose> corrected = poses;
+      for (size_t i = 0; i < corrected.size(); ++i) {
+        corrected[i].pose = summary.scale_drift.base_from_slam[i].TransformPose(corrected[i].pose);
+      }
+      WriteTum(staging + "/trajectory_corrected.tum", Trajectory(std::move(corrected)));
+      registration::WriteScaleDriftCsv(staging + "/scale_drift.csv", summary.scale_drift,
+                                       summary.registration);
+    } else {
+      mapping::TransformMap(out_from_slam, &map);
+    }
     for (auto& p : poses) p.pose = out_from_slam.TransformPose(p.pose);
     trajectory = Trajectory(std::move(poses));
     registration::WriteRegistrationYaml(staging + "/registration.yaml", summary.registration);
   }
+  // Where each keyframe goes: its own similarity with the scale drift, else the one.
+  auto keyframe_out_from_slam = [&](const slam::KeyframeResult& kf) -> const Sim3& {
+    if (keyframe_from_slam.empty()) return out_from_slam;
+    return keyframe_from_slam.at(static_cast<uint32_t>(kf.frame_index));
+  };
   summary.points = map.all.size();
   summary.target_points = map.target.size();
 
@@ -452,9 +476,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   {
     std::vector<eval::KeyframeView> views;
     std::vector<int> indices;
-    const double s = out_from_slam.scale();
     for (size_t k = 0; k < kfs.size(); ++k) {
-      eval::KeyframeView v{kfs[k].t_ns, out_from_slam.TransformPose(kfs[k].world_from_cam),
+      const Sim3& to_out = keyframe_out_from_slam(kfs[k]);
+      const double s = to_out.scale();
+      eval::KeyframeView v{kfs[k].t_ns, to_out.TransformPose(kfs[k].world_from_cam),
                            pre.output_camera(), cv::Mat(), cv::Mat()};
       v.mask = map_kfs[k].labels.empty()
                    ? cv::Mat(v.camera.height(), v.camera.width(), CV_8U, cv::Scalar(0))
@@ -542,6 +567,16 @@ RunSummary RunPipeline(const PipelineOptions& options) {
                          {"inliers", reg.num_inliers},
                          {"pairs", reg.num_pairs},
                          {"time_offset_s", reg.time_offset_ns * 1e-9}};
+    if (summary.scale_drift_corrected) {
+      const auto& d = summary.scale_drift;
+      j["registration"]["scale_drift"] = {{"min", d.min_scale},
+                                          {"max", d.max_scale},
+                                          {"knot_spacing_s", options.scale_drift.knot_spacing_s},
+                                          {"rmse_before_mm", d.rmse_before_mm},
+                                          {"rmse_after_mm", d.rmse_after_mm},
+                                          {"inliers", d.num_inliers},
+                                          {"pairs", d.num_pairs}};
+    }
   }
   j["warnings"] = summary.warnings;
   WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
@@ -645,12 +680,15 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   {"max_depth_over_median", field(&o->map.max_depth_over_median)},
                   {"min_parallax_deg", field(&o->map.min_parallax_deg)},
                   {"min_prior_support", field(&o->map.min_prior_support)}});
-  section("registration", {{"with_scale", field(&o->registration.with_scale)},
-                           {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
-                           {"max_time_offset_ms", [&](const YAML::Node& n) {
-                              o->registration.max_time_offset_ns =
-                                  static_cast<int64_t>(n.as<double>() * 1e6);
-                            }}});
+  section("registration",
+          {{"with_scale", field(&o->registration.with_scale)},
+           {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
+           {"scale_drift", field(&o->scale_drift.enabled)},
+           {"scale_drift_knot_spacing_s", field(&o->scale_drift.knot_spacing_s)},
+           {"scale_drift_change_per_knot", field(&o->scale_drift.max_change_per_knot)},
+           {"max_time_offset_ms", [&](const YAML::Node& n) {
+              o->registration.max_time_offset_ns = static_cast<int64_t>(n.as<double>() * 1e6);
+            }}});
 }
 
 std::string FormatRunSummary(const RunSummary& s) {
@@ -694,6 +732,12 @@ std::string FormatRunSummary(const RunSummary& s) {
         fmt::format("{} / {}", s.registration.num_inliers, s.registration.num_pairs));
     row("clock offset (robot − video)",
         fmt::format("{:.1f} ms", s.registration.time_offset_ns * 1e-6));
+    if (s.scale_drift_corrected) {
+      row("scale drift against the robot",
+          fmt::format("{:.1f} to {:+.1f}%", 100 * (s.scale_drift.min_scale - 1),
+                      100 * (s.scale_drift.max_scale - 1)));
+      row("  RMSE after its correction", fmt::format("{:.3f} mm", s.scale_drift.rmse_after_mm));
+    }
   }
   t += fmt::format("outputs in {}\n", s.out_dir);
   return t;

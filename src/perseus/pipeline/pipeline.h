@@ -15,10 +15,16 @@
 //   map.ply, target.ply [, target_<class>.ply]   segmented map (mm in the robot base frame when
 //                                                registered; SLAM frame otherwise)
 //   trajectory.tum                               every frame's world_from_cam, same frame
+//                                                (SLAM's, through the one similarity)
+//   trajectory_corrected.tum                     the same with the scale drift against the
+//                                                robot removed: the poses the map and the
+//                                                keyframes are placed with (when registered)
 //   keyframes/keyframes.json [, keyframes/depth/]  keyframe poses, intrinsics, depths
 //   masks/NNNNNN.png                             keyframe label maps (rectified geometry)
 //   registration.yaml                            base_from_slam (4×4 similarity), RMSE, inliers,
 //                                                clock offset (when a robot log is given)
+//   scale_drift.csv                              the scale along the trajectory against the
+//                                                robot (knots: t_s, sigma, mm per unit)
 //   timing.csv                                   frame,t_ns,phase,ms (perseus/eval/timing.h)
 //   frames.csv                                   per frame: status ok/lost, keyframe, motion
 //                                                filter flow, confident share, ms, reason
@@ -33,6 +39,7 @@
 #include "perseus/camera/preprocessor.h"
 #include "perseus/io/frame_source.h"
 #include "perseus/mapping/segmented_map.h"
+#include "perseus/registration/scale_drift.h"
 #include "perseus/registration/trajectory_alignment.h"
 #include "perseus/slam/slam.h"
 #include "perseus/util/progress.h"
@@ -83,6 +90,9 @@ struct PipelineOptions {
   slam::SlamOptions slam;
   mapping::SegmentedMapOptions map;
   registration::TrajectoryAlignmentOptions registration = DefaultRegistrationOptions();
+  // After the one similarity, the scale drift along the trajectory against the robot
+  // (registration/scale_drift.h); each keyframe's points and depth follow their own similarity.
+  registration::ScaleDriftOptions scale_drift;
   int model_threads = 2;
   bool threaded = false;
   size_t queue_capacity = 8;
@@ -121,10 +131,12 @@ struct RunSummary {
   // those whose prior was mostly invalid and was dropped.
   int depth_frames = 0;
   std::vector<int64_t> depth_invalid_frames;
-  bool metric = false;           // map in mm (RGB-D prior or robot registration)
-  std::string frame;             // "robot base (mm)", "SLAM (mm)", "SLAM (arbitrary units)"
+  bool metric = false;  // map in mm (RGB-D prior or robot registration)
+  std::string frame;    // "robot base (mm)", "SLAM (mm)", "SLAM (arbitrary units)"
   bool registered = false;
   registration::TrajectoryAlignment registration;
+  bool scale_drift_corrected = false;
+  registration::ScaleDrift scale_drift;
   std::vector<std::string> class_names;  // index = label
   std::vector<std::string> warnings;
 };

@@ -93,23 +93,34 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_TRUE(s.registered);
   EXPECT_GT(s.points, 1000u);
   EXPECT_GT(s.target_points, 0u);
-  for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "registration.yaml",
-                        "timing.csv", "frames.csv", "summary.json", "keyframes/keyframes.json"}) {
+  for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum",
+                        "registration.yaml", "scale_drift.csv", "timing.csv", "frames.csv",
+                        "summary.json", "keyframes/keyframes.json"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
-  // The trajectory is in the robot base frame, in mm: compare with the truth there.
-  const Trajectory est = ReadTum(out + "/trajectory.tum");
-  double sum_sq = 0;
+  // The trajectory is in the robot base frame, in mm: compare with the truth there, as SLAM
+  // placed it with one similarity and with the scale drift against the robot removed.
+  auto rmse_to_truth = [&](const Trajectory& est, int* n) {
+    double sum_sq = 0;
+    *n = 0;
+    for (const StampedPose& gt : sequence_->ct_from_cam.poses()) {
+      const auto p = est.At(gt.t_ns);
+      if (!p) continue;
+      const Vec3 truth = sequence_->base_from_ct * gt.pose.translation();
+      sum_sq += (p->translation() - truth).squaredNorm();
+      ++*n;
+    }
+    return std::sqrt(sum_sq / std::max(1, *n));
+  };
   int n = 0;
-  for (const StampedPose& gt : sequence_->ct_from_cam.poses()) {
-    const auto p = est.At(gt.t_ns);
-    if (!p) continue;
-    const Vec3 truth = sequence_->base_from_ct * gt.pose.translation();
-    sum_sq += (p->translation() - truth).squaredNorm();
-    ++n;
-  }
+  const double rmse = rmse_to_truth(ReadTum(out + "/trajectory.tum"), &n);
   ASSERT_GT(n, 85);
-  EXPECT_LT(std::sqrt(sum_sq / n), 1.5) << "trajectory RMSE in the robot frame (mm)";
+  EXPECT_LT(rmse, 1.5) << "trajectory RMSE in the robot frame (mm)";
+  ASSERT_TRUE(s.scale_drift_corrected);
+  EXPECT_LT(rmse_to_truth(ReadTum(out + "/trajectory_corrected.tum"), &n), rmse + 0.05);
+  EXPECT_LE(s.scale_drift.rmse_after_mm, s.scale_drift.rmse_before_mm);
+  EXPECT_GT(s.scale_drift.min_scale, 0.9);
+  EXPECT_LT(s.scale_drift.max_scale, 1.1);
   // The registration fits: its residual is that of a working SLAM, and every keyframe is an
   // inlier. (The clock offset is not observable to a few ms over 12 mm of motion; the alignment
   // tests recover it on a longer synthetic path.)
@@ -296,7 +307,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
       "       finish_threads: 1}\n"
-      "map: {min_parallax_deg: 2.5}\n");
+      "map: {min_parallax_deg: 2.5}\n"
+      "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3}\n");
   PipelineOptions o;
   const PipelineOptions defaults;
   ApplyRunConfig(path, &o);
@@ -312,6 +324,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.updates_per_keyframe, 3);
   EXPECT_EQ(o.slam.finish_threads, 1);
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
+  EXPECT_FALSE(o.scale_drift.enabled);
+  EXPECT_DOUBLE_EQ(o.scale_drift.knot_spacing_s, 3.0);
   EXPECT_DOUBLE_EQ(o.slam.motion_threshold, defaults.slam.motion_threshold);
   EXPECT_EQ(o.slam.backend_ba_iterations, defaults.slam.backend_ba_iterations);
 }
