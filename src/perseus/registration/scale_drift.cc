@@ -141,16 +141,16 @@ ScaleDrift FitScaleDrift(const Trajectory& slam, const Trajectory& base_from_ee,
     x = solver.solve(Js.transpose() * bv);
 
     // Trim robot samples far from the model (kinematic glitches, a clock jump).
-    std::vector<double> residuals;
+    std::vector<double> residual(n, 0.0), residuals;
     for (int i = 0; i < n; ++i) {
-      if (q[i]) residuals.push_back((x.segment<3>(3 * i) - *q[i]).norm());
+      if (!q[i]) continue;
+      residual[i] = (x.segment<3>(3 * i) - *q[i]).norm();
+      residuals.push_back(residual[i]);
     }
     const double threshold = std::max(3.0 * std::sqrt(3.0) * options.robot_noise_mm,
                                       options.outlier_sigmas * 1.4826 * Median(residuals));
     std::vector<bool> next(n);
-    for (int i = 0; i < n; ++i) {
-      next[i] = q[i] && (x.segment<3>(3 * i) - *q[i]).norm() <= threshold;
-    }
+    for (int i = 0; i < n; ++i) next[i] = q[i] && residual[i] <= threshold;
     if (next == inlier) break;
     inlier = std::move(next);
   }

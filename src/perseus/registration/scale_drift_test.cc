@@ -69,12 +69,26 @@ double RmseToTruth(const Trajectory& slam, const ScaleDrift* drift, const Sim3& 
   return std::sqrt(sum / slam.size());
 }
 
+// SLAM's trajectory, the robot log (noise_mm per axis; 0: exact), the one similarity between
+// them and the scale drift fitted on top.
+struct Fitted {
+  Trajectory slam, robot;
+  TrajectoryAlignment global;
+  ScaleDrift drift;
+};
+
+Fitted Fit(bool drift, uint64_t seed, double noise_mm) {
+  Rng rng(seed);
+  Fitted f;
+  f.slam = DriftingSlam(drift);
+  f.robot = RobotLog(noise_mm > 0 ? &rng : nullptr, noise_mm);
+  f.global = AlignTrajectoryToRobot(f.slam, f.robot, kEeFromCam);
+  f.drift = FitScaleDrift(f.slam, f.robot, kEeFromCam, f.global);
+  return f;
+}
+
 TEST(ScaleDrift, RecoversASlowlyDriftingScaleFromANoisyRobotLog) {
-  Rng rng(5);
-  const Trajectory slam = DriftingSlam(true);
-  const Trajectory robot = RobotLog(&rng, 0.2);
-  const TrajectoryAlignment global = AlignTrajectoryToRobot(slam, robot, kEeFromCam);
-  const ScaleDrift drift = FitScaleDrift(slam, robot, kEeFromCam, global);
+  const auto [slam, robot, global, drift] = Fit(true, 5, 0.2);
 
   // The local scale (mm per SLAM unit) follows the drift the global similarity cannot.
   const double truth_scale = 1.0 / kSlamFromBase.scale();
@@ -98,11 +112,7 @@ TEST(ScaleDrift, RecoversASlowlyDriftingScaleFromANoisyRobotLog) {
 }
 
 TEST(ScaleDrift, LeavesAConsistentScaleAlone) {
-  Rng rng(6);
-  const Trajectory slam = DriftingSlam(false);
-  const Trajectory robot = RobotLog(&rng, 0.2);
-  const TrajectoryAlignment global = AlignTrajectoryToRobot(slam, robot, kEeFromCam);
-  const ScaleDrift drift = FitScaleDrift(slam, robot, kEeFromCam, global);
+  const auto [slam, robot, global, drift] = Fit(false, 6, 0.2);
   // What 0.2 mm of robot noise leaves: about 1% either way.
   EXPECT_GT(drift.min_scale, 0.985);
   EXPECT_LT(drift.max_scale, 1.015);
@@ -110,10 +120,7 @@ TEST(ScaleDrift, LeavesAConsistentScaleAlone) {
 }
 
 TEST(ScaleDrift, EachPoseCarriesItsDepthWithTheLocalScale) {
-  const Trajectory slam = DriftingSlam(true);
-  const Trajectory robot = RobotLog(nullptr, 0);
-  const TrajectoryAlignment global = AlignTrajectoryToRobot(slam, robot, kEeFromCam);
-  const ScaleDrift drift = FitScaleDrift(slam, robot, kEeFromCam, global);
+  const auto [slam, robot, global, drift] = Fit(true, 0, 0);
   const StampedPose& kf = slam.poses()[400];
   const Sim3& S = drift.At(kf.t_ns);
   // The camera centre lands on the robot's camera; a point 0.3 SLAM units ahead lands
