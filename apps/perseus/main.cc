@@ -1,5 +1,7 @@
 // perseus — the command-line program. Every subcommand is a thin function over the library;
 // exceptions become one readable line on stderr and exit code 1, usage errors exit code 2.
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 
@@ -11,6 +13,14 @@
 #include "perseus/version.h"
 
 int main(int argc, char** argv) {
+  // glibc serves allocations above its mmap threshold (128 KiB at start, raised only as such
+  // blocks are freed) with fresh zeroed pages from the kernel and returns them on free. The
+  // per-frame images, flow fields and grids of the pipeline are 0.1–2 MiB each, so a run spent
+  // much of its time in page faults until the threshold had grown: `perseus bench`'s first
+  // sequence tracked at 52 ms per frame, the same sequence after another one at 36–41 ms (bph-sub,
+  // RGB-D). Keep them in the heap from the start.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{
       "PERSEUS: a live, labelled, metric 3D map of the inside of the body from a monocular "
       "endoscope."};
