@@ -220,6 +220,11 @@ void CheckInputs(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
   for (const BAKeyframe& kf : kfs)
     PERSEUS_CHECK(kf.world_from_cam != nullptr && kf.inv_depth != nullptr,
                   "dense BA: keyframe without pose or depth");
+  for (const BAKeyframe& kf : kfs)
+    PERSEUS_CHECK(
+        kf.position_prior == nullptr || (std::isfinite(kf.position_weight) &&
+                                         kf.position_weight >= 0 && kf.position_prior->allFinite()),
+        "dense BA: a position prior with a non-finite value or a negative weight");
   const int n = static_cast<int>(kfs.size());
   for (const BAEdge& e : edges) {
     PERSEUS_CHECK(e.i >= 0 && e.i < n && e.j >= 0 && e.j < n && e.i != e.j,
@@ -254,6 +259,17 @@ double PriorCost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
       if (pr > 0) cost += opt.prior_weight * std::pow(double(kf.inv_depth[p]) - pr, 2);
     }
   }
+  return cost;
+}
+
+// β ‖t − t_prior‖² over the keyframes with a position prior (fixed ones too: their cost is
+// constant, but part of the state's).
+double PositionCost(const std::vector<BAKeyframe>& kfs) {
+  double cost = 0;
+  for (const BAKeyframe& kf : kfs)
+    if (kf.position_prior != nullptr && kf.position_weight > 0)
+      cost += kf.position_weight *
+              (kf.world_from_cam->translation() - *kf.position_prior).squaredNorm();
   return cost;
 }
 
@@ -298,6 +314,17 @@ void Linearize(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
     L->cost += el.cost;
     L->valid += el.valid;
   }
+  // Position priors: with T' = Exp(δ) T the translation moves by d t / d δ = [I, −hat(t)].
+  for (int k = 0; k < nk; ++k) {
+    const BAKeyframe& kf = kfs[k];
+    const int a = L->pose_index[k];
+    if (a < 0 || kf.position_prior == nullptr || kf.position_weight <= 0) continue;
+    const Mat36 J = kf.world_from_cam->ActionJacobianPose(Vec3::Zero());
+    const Vec3 r = *kf.position_prior - kf.world_from_cam->translation();
+    L->B.block<6, 6>(6 * a, 6 * a) += kf.position_weight * J.transpose() * J;
+    L->gp.segment<6>(6 * a) += kf.position_weight * J.transpose() * r;
+  }
+  L->cost += PositionCost(kfs);
   for (int r = 0; r < np; ++r) L->B(r, r) += opt.pose_diagonal + lambda * L->B(r, r);
 
   L->C.resize(nk);
@@ -516,7 +543,7 @@ double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
       }
     }
   });
-  double cost = PriorCost(cam, kfs, opt);
+  double cost = PriorCost(cam, kfs, opt) + PositionCost(kfs);
   int nvalid = 0;
   for (size_t e = 0; e < edges.size(); ++e) {
     cost += costs[e];

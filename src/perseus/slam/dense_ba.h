@@ -6,7 +6,8 @@
 //     X = R p̄ + ρ t        (the point in camera j divided by its depth in camera i)
 //     r = target − π(X),   π(X) = (fx X/Z + cx, fy Y/Z + cy)  (grid pixels)
 // with per-axis weights w = confidence_scale · (wx, wy); a pixel with X_z < min_point_depth_ratio
-// contributes nothing. Cost: Σ wx rx² + wy ry² (+ α (ρ − ρ_prior)² where a prior is given).
+// contributes nothing. Cost: Σ wx rx² + wy ry² (+ α (ρ − ρ_prior)² where a depth prior is given,
+// + β ‖t − t_prior‖² where a keyframe has a position prior).
 //
 // Gauss–Newton with Levenberg damping. Pose perturbations are on the left, T' = Exp(δ) T with
 // δ = (rho, phi) (perseus/geometry/se3.h). The Hessian has 6×6 pose blocks and one diagonal entry
@@ -83,6 +84,10 @@ struct BAKeyframe {
   const float* inv_depth_prior = nullptr;  // grid size or null; entries ≤ 0 mean "no prior"
   bool fixed = false;                      // pose held constant (gauge); depths still move
   bool fixed_depth = false;                // inverse depths held constant (motion-only BA)
+  // Optional prior on the camera's position (the translation of world_from_cam), e.g. a robot's
+  // measurement carried into the SLAM frame: cost position_weight · ‖t − position_prior‖².
+  const Vec3* position_prior = nullptr;
+  double position_weight = 0;
 };
 
 // An edge i→j: for each grid pixel of i, the target position in j (grid pixels) and per-axis

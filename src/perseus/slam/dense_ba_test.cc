@@ -137,7 +137,8 @@ PhotometricImage PatternImage(const GridCamera& grid, int s, double phase) {
 }
 
 TEST(DenseBA, GradientOfTheCostMatchesTheLinearSystem) {
-  // The right-hand side g must be −½ ∇cost for every term (flow with Huber, photometric, prior):
+  // The right-hand side g must be −½ ∇cost for every term (flow with Huber, photometric, depth and
+  // position priors):
   // this checks every Jacobian of the assembled system numerically.
   Rng rng = testing::TestRng();
   SyntheticBAProblemOptions o;
@@ -160,6 +161,13 @@ TEST(DenseBA, GradientOfTheCostMatchesTheLinearSystem) {
   opt.pose_diagonal = 0;
   std::vector<BAKeyframe> kfs = P.Keyframes(1);
   kfs[1].inv_depth_prior = prior.data();
+  // Position priors away from the current positions, on a fixed and a free keyframe.
+  const Vec3 position0 = P.poses[0].translation() + Vec3(0.01, -0.02, 0.005);
+  const Vec3 position2 = P.poses[2].translation() + Vec3(-0.03, 0.01, 0.02);
+  kfs[0].position_prior = &position0;
+  kfs[0].position_weight = 0.5;
+  kfs[2].position_prior = &position2;
+  kfs[2].position_weight = 2.0;
   std::vector<BAEdge> edges = P.Edges();
   for (BAEdge& e : edges) {
     e.photo_i = &photo[e.i];
@@ -301,6 +309,53 @@ TEST(DenseBA, DepthPriorPullsScaleToThePriors) {
   const double path_q = (Q.poses.back().translation() - Q.poses[0].translation()).norm();
   const double path_qt = (Q.true_poses.back().translation() - Q.true_poses[0].translation()).norm();
   EXPECT_NEAR(path_q / path_qt, 0.5, 0.02);
+}
+
+TEST(DenseBA, PositionPriorsPullTheScaleToTheirs) {
+  // As above, but the scale comes from known camera positions (a robot's) instead of depth
+  // priors: the path starts at half its length, the first pose fixed.
+  Rng rng = testing::TestRng();
+  SyntheticBAProblemOptions o;
+  SyntheticBAProblem P = MakeSyntheticBAProblem(o, rng);
+  for (size_t k = 1; k < P.poses.size(); ++k)
+    P.poses[k].translation() = P.poses[0].translation() + 0.5 * (P.true_poses[k].translation() -
+                                                                 P.true_poses[0].translation());
+  for (auto& d : P.depths)
+    for (float& r : d) r *= 2.0f;
+  std::vector<Vec3> positions;
+  for (const SE3& T : P.true_poses) positions.push_back(T.translation());
+  std::vector<BAKeyframe> kfs = P.Keyframes(1);
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    kfs[k].position_prior = &positions[k];
+    kfs[k].position_weight = 1.0;
+  }
+  DenseBAOptions opt;
+  opt.iterations = 20;
+  opt.adaptive_damping = true;
+  const DenseBASummary s = RunDenseBA(P.cam, kfs, P.Edges(), opt);
+  EXPECT_LT(s.final_cost, 1e-6 * s.initial_cost);
+  double ratio = 0;
+  int count = 0;
+  for (size_t k = 0; k < P.depths.size(); ++k)
+    for (size_t p = 0; p < P.depths[k].size(); ++p, ++count)
+      ratio += P.depths[k][p] / P.true_depths[k][p];
+  EXPECT_NEAR(ratio / count, 1.0, 0.01);
+  for (size_t k = 0; k < P.poses.size(); ++k)
+    EXPECT_LT((P.poses[k].translation() - positions[k]).norm(), 1e-3) << "keyframe " << k;
+}
+
+TEST(DenseBA, RejectsBadPositionPriors) {
+  Rng rng = testing::TestRng();
+  SyntheticBAProblem P = MakeSyntheticBAProblem(SyntheticBAProblemOptions(), rng);
+  std::vector<BAKeyframe> kfs = P.Keyframes(1);
+  const Vec3 nan_position(std::nan(""), 0, 0);
+  kfs[1].position_prior = &nan_position;
+  kfs[1].position_weight = 1.0;
+  EXPECT_THROW(RunDenseBA(P.cam, kfs, P.Edges(), DenseBAOptions()), perseus::Error);
+  const Vec3 position = P.poses[1].translation();
+  kfs[1].position_prior = &position;
+  kfs[1].position_weight = -1.0;
+  EXPECT_THROW(RunDenseBA(P.cam, kfs, P.Edges(), DenseBAOptions()), perseus::Error);
 }
 
 TEST(DenseBA, RejectsBadEdges) {
