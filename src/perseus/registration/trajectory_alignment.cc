@@ -192,6 +192,38 @@ TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam, const Traject
   return search(coarse.time_offset_ns, options.time_offset_step_ns, fine_step);
 }
 
+std::optional<Vec3> SmoothedRobotCameraPosition(const Trajectory& base_from_ee,
+                                                const SE3& ee_from_cam, int64_t t_ns,
+                                                int64_t time_offset_ns, int64_t half_window_ns,
+                                                int* samples) {
+  PERSEUS_REQUIRE(half_window_ns >= 0);
+  if (samples != nullptr) *samples = 0;
+  const int64_t t = t_ns + time_offset_ns;
+  if (base_from_ee.empty() || t < base_from_ee.start_ns() || t > base_from_ee.end_ns())
+    return std::nullopt;
+  const std::vector<StampedPose>& log = base_from_ee.poses();
+  auto it = std::lower_bound(log.begin(), log.end(), t - half_window_ns,
+                             [](const StampedPose& p, int64_t v) { return p.t_ns < v; });
+  // Normal equations of p(τ) = a + b τ, τ = (t_k − t) in seconds.
+  double s0 = 0, s1 = 0, s2 = 0;
+  Vec3 m0 = Vec3::Zero(), m1 = Vec3::Zero();
+  int n = 0;
+  for (; it != log.end() && it->t_ns <= t + half_window_ns; ++it) {
+    const double tau = static_cast<double>(it->t_ns - t) * 1e-9;
+    const Vec3 q = (it->pose * ee_from_cam).translation();
+    s0 += 1;
+    s1 += tau;
+    s2 += tau * tau;
+    m0 += q;
+    m1 += tau * q;
+    ++n;
+  }
+  const double det = s0 * s2 - s1 * s1;
+  if (n < 2 || det <= 1e-12 * std::max(1.0, s0 * s2)) return std::nullopt;
+  if (samples != nullptr) *samples = n;
+  return (s2 * m0 - s1 * m1) / det;  // a, the line at τ = 0
+}
+
 void WriteRegistrationYaml(const std::string& path, const TrajectoryAlignment& a) {
   WriteTransformYaml(path, "base_from_slam", a.base_from_slam.Matrix(),
                      {{"scale", a.base_from_slam.scale()},

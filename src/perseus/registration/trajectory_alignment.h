@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,18 @@ TrajectoryAlignment AlignPoses(const std::vector<SE3>& src_world_from_cam,
 TrajectoryAlignment AlignTrajectoryToRobot(const Trajectory& slam_world_from_cam,
                                            const Trajectory& base_from_ee, const SE3& ee_from_cam,
                                            const TrajectoryAlignmentOptions& options = {});
+
+// The robot-held camera's position base_from_ee(t + offset) · ee_from_cam at time t (SLAM clock),
+// smoothed: a straight line fitted by least squares to the log's samples within ±half_window_ns
+// of t + offset, evaluated there. A robot's per-sample noise averages down by about the square
+// root of the samples in the window while motion that is smooth over the window passes (a line
+// fits it; curvature over ±0.15 s of an endoscope's motion is far below the noise). Returns
+// nothing outside the log's time span or with fewer than 2 samples in the window (then use the
+// log interpolated, Trajectory::At). `samples`, when given, receives the number used.
+std::optional<Vec3> SmoothedRobotCameraPosition(const Trajectory& base_from_ee,
+                                                const SE3& ee_from_cam, int64_t t_ns,
+                                                int64_t time_offset_ns, int64_t half_window_ns,
+                                                int* samples = nullptr);
 
 // registration.yaml of a run folder: base_from_slam (4×4 similarity) with its scale, position
 // and rotation RMSE, inliers / pairs and the clock offset (what `perseus eval` reads).

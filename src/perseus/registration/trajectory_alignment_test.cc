@@ -108,5 +108,44 @@ TEST(TrajectoryAlignment, RobotLogWithoutOverlapIsAClearError) {
   }
 }
 
+// Per-sample robot noise averages down over the smoothing window while the motion (4 mm/s with
+// curvature) passes: the smoothed position is closer to the truth than the log interpolated.
+TEST(TrajectoryAlignment, SmoothedRobotPositionAveragesTheNoise) {
+  Rng rng = testing::TestRng();
+  const int64_t offset = 7'000'000;
+  const Trajectory exact = RobotLog(offset);
+  Trajectory noisy;
+  for (const StampedPose& p : exact.poses()) {
+    SE3 base_from_ee = p.pose;
+    base_from_ee.translation() += rng.NormalVector<3>(0.15);
+    noisy.Append(p.t_ns, base_from_ee);
+  }
+  double sq_smoothed = 0, sq_raw = 0;
+  int n = 0;
+  for (int k = 20; k < 980; k += 7) {
+    const int64_t t = static_cast<int64_t>(k) * 10'000'000 + 3'000'000;  // between samples
+    const Vec3 truth = CameraAt(t * 1e-9).translation();
+    int samples = 0;
+    const auto q = SmoothedRobotCameraPosition(noisy, kEeFromCam, t, offset, 150'000'000, &samples);
+    ASSERT_TRUE(q.has_value());
+    EXPECT_EQ(samples, 30);
+    sq_smoothed += (*q - truth).squaredNorm();
+    sq_raw += ((*noisy.At(t + offset) * kEeFromCam).translation() - truth).squaredNorm();
+    ++n;
+  }
+  const double smoothed = std::sqrt(sq_smoothed / n), raw = std::sqrt(sq_raw / n);
+  std::printf("robot position error: %.4f mm interpolated, %.4f mm smoothed (±0.15 s)\n", raw,
+              smoothed);
+  EXPECT_LT(smoothed, 0.3 * raw);
+  // Without noise the line reproduces the motion (curvature over ±0.15 s: microns).
+  const auto q =
+      SmoothedRobotCameraPosition(exact, kEeFromCam, 5'000'000'000LL, offset, 150'000'000);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_LT((*q - CameraAt(5.0).translation()).norm(), 0.01);
+  // Outside the log: nothing.
+  EXPECT_FALSE(SmoothedRobotCameraPosition(exact, kEeFromCam, 20'000'000'000LL, offset, 150'000'000)
+                   .has_value());
+}
+
 }  // namespace
 }  // namespace perseus::registration
