@@ -38,6 +38,9 @@ struct Keyframe {
   // Share of the neighbours' priors that agree with the fused prior, per cell, from the last
   // global BA round (empty: not fused). See KeyframeResult::prior_support.
   std::vector<float> prior_support;
+  // Known camera position (internal units) for Slam::RefineWithPositions; weight 0: none.
+  Vec3 position_prior = Vec3::Zero();
+  double position_weight = 0;
 };
 
 // A tracked frame that is not (or no longer) a keyframe, kept for the trajectory filler.
@@ -117,11 +120,40 @@ class Slam::Impl {
     }
     finished_ = true;
     Stopwatch watch;
-    if (opt_.global_ba) GlobalBA();
+    if (opt_.global_ba) GlobalBA(opt_.backend_rounds);
     timing_.global_ba_s = watch.ElapsedSeconds();
     watch.Restart();
     FillTrajectory();
     timing_.filler_s = watch.ElapsedSeconds();
+  }
+
+  void RefineWithPositions(const std::vector<KnownPosition>& positions,
+                           const PositionRefinementOptions& o) {
+    PERSEUS_CHECK(finished_, "slam: RefineWithPositions() before Finish()");
+    PERSEUS_CHECK(o.Check(), "slam: invalid position refinement options");
+    Stopwatch watch;
+    int with_position = 0;
+    for (const KnownPosition& k : positions) {
+      PERSEUS_CHECK(k.position.allFinite() && std::isfinite(k.sigma) && k.sigma > 0,
+                    "slam: a known position at t = {} ns is not finite or has σ ≤ 0", k.t_ns);
+      // σ in internal units; BA's cost is o.information_scale times a log-likelihood.
+      const double sigma = k.sigma / scale_;
+      for (auto& kf : keyframes_)
+        if (kf->t_ns == k.t_ns) {
+          kf->position_prior = k.position / scale_;
+          kf->position_weight = o.information_scale / (sigma * sigma);
+          ++with_position;
+        }
+    }
+    PERSEUS_LOG_DEBUG("slam: refining with {} of {} keyframes' positions", with_position,
+                      keyframes_.size());
+    const double freedom = opt_.prior_scale_freedom;
+    opt_.prior_scale_freedom = o.prior_scale_freedom;
+    GlobalBA(o.rounds, /*solve_first=*/true);
+    opt_.prior_scale_freedom = freedom;
+    for (auto& kf : keyframes_) kf->position_weight = 0;
+    FillTrajectory();
+    timing_.refine_s += watch.ElapsedSeconds();
   }
 
   Trajectory trajectory() const { return Trajectory(trajectory_); }
@@ -593,6 +625,10 @@ class Slam::Impl {
         b.inv_depth_prior = prior[k - plo]->data();
       }
       b.fixed = k - lo < num_fixed;
+      if (seg[k]->position_weight > 0) {
+        b.position_prior = &seg[k]->position_prior;
+        b.position_weight = seg[k]->position_weight;
+      }
       kfs.push_back(b);
     }
     const bool photo = opt_.photometric_weight > 0 && (backend || opt_.photometric_in_frontend);
@@ -774,7 +810,9 @@ class Slam::Impl {
 
   // ---- Backend ------------------------------------------------------------------------------
 
-  void GlobalBA() {
+  // rounds of correspondence refinement + BA over every segment; with solve_first, a BA on the
+  // correspondences measured last comes before them (when only the BA's terms have changed).
+  void GlobalBA(int rounds, bool solve_first = false) {
     for (int s = 0; s <= segment_; ++s) {
       std::vector<Keyframe*> seg = Segment(s);
       const int n = static_cast<int>(seg.size());
@@ -808,7 +846,13 @@ class Slam::Impl {
                         n, pairs, chosen.size());
       std::map<int64_t, int> slot;
       for (int k = 0; k < n; ++k) slot[seg[k]->id] = k;
-      for (int round = 0; round < opt_.backend_rounds; ++round) {
+      if (solve_first) {
+        std::vector<Edge*> measured;
+        for (Edge& e : edges_)
+          if (slot.count(e.i) && slot.count(e.j) && e.measured) measured.push_back(&e);
+        RunBA(seg, 0, n, measured, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
+      }
+      for (int round = 0; round < rounds; ++round) {
         std::vector<Edge*> active;
         for (Edge& e : edges_)
           if (slot.count(e.i) && slot.count(e.j)) active.push_back(&e);
@@ -928,6 +972,10 @@ Slam::Slam(const PinholeCamera& camera, const SlamOptions& options)
 Slam::~Slam() = default;
 void Slam::Track(SlamFrame frame) { impl_->Track(std::move(frame)); }
 void Slam::Finish() { impl_->Finish(); }
+void Slam::RefineWithPositions(const std::vector<KnownPosition>& positions,
+                               const PositionRefinementOptions& options) {
+  impl_->RefineWithPositions(positions, options);
+}
 Trajectory Slam::trajectory() const { return impl_->trajectory(); }
 std::vector<KeyframeResult> Slam::keyframes() const { return impl_->keyframes(); }
 const std::vector<FrameResult>& Slam::frame_results() const { return impl_->frame_results(); }

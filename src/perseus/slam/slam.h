@@ -143,6 +143,34 @@ struct SlamOptions {
   bool Check() const;
 };
 
+// Slam::RefineWithPositions: the global BA once more, with every keyframe's camera position held
+// near a known one (a robot's measurement carried into the SLAM frame): the flow keeps the shape of
+// the trajectory and the depths, the positions keep its scale along the way.
+struct KnownPosition {
+  int64_t t_ns = 0;  // a keyframe's timestamp
+  Vec3 position;     // of the camera in the SLAM frame, output units (KeyframeResult's)
+  double sigma = 0;  // standard deviation per axis, output units
+};
+struct PositionRefinementOptions {
+  // A position's weight in BA is information_scale / σ² (σ in SLAM units). A flow residual of
+  // σ ≈ 0.5 grid px at confidence 1 weighs confidence_scale (1e-3) per px², 2.5e-4 / σ², but the
+  // flow's thousands of residuals per edge are far from independent: on `perseus bench` (bph-sub,
+  // bph-2, RGB-D, σ of the smoothed robot positions ≈ 0.05 mm) 2.5e-4 left the scale drift as it
+  // was (−7.1 / +10.5%), 3e-3 / 3e-2 / 0.3 / 1 gave trajectory ATE 0.286 / 0.132 / 0.126 / 0.128
+  // mm on bph-sub (0.545 without) and drift ranges −1.6 / +8.1 … −0.5 / +3.4%.
+  double information_scale = 1.0;
+  // A BA on the global BA's last correspondences, then this many rounds of correspondence
+  // refinement + BA.
+  int rounds = 1;
+  // RGB-D: SlamOptions::prior_scale_freedom during the refinement (the positions give the scale
+  // along the way, the depth priors their shape).
+  double prior_scale_freedom = 1.0;
+  bool Check() const {
+    return information_scale > 0 && rounds >= 0 && prior_scale_freedom >= 0 &&
+           prior_scale_freedom <= 1;
+  }
+};
+
 enum class TrackingStatus { kOk, kLost };
 
 struct SlamFrame {
@@ -187,6 +215,7 @@ struct SlamTiming {
   double frontend_s = 0;  // all Track() work
   double global_ba_s = 0;
   double filler_s = 0;
+  double refine_s = 0;  // RefineWithPositions (its BA and the trajectory filled again)
   int frames = 0;
 };
 
@@ -201,6 +230,10 @@ class Slam {
   void Track(SlamFrame frame);
   // Drains the queue, runs the global BA and fills every frame's pose. Call once.
   void Finish();
+  // After Finish(): refines the keyframes with known camera positions (keyframes without one keep
+  // only the flow and priors) and fills every frame's pose again. May be called more than once.
+  void RefineWithPositions(const std::vector<KnownPosition>& positions,
+                           const PositionRefinementOptions& options = {});
 
   // After Finish(): every tracked frame's pose world_from_cam (lost frames interpolated where they
   // lie between keyframes of one segment, omitted otherwise).

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "perseus/geometry/sim3.h"
 #include "perseus/geometry/so3.h"
 #include "perseus/geometry/umeyama.h"
 #include "perseus/slam/synthetic_scene.h"
+#include "perseus/util/check.h"
 #include "perseus/util/statistics.h"
 #include "perseus/util/testing.h"
 
@@ -235,6 +237,55 @@ TEST(Slam, FusingNeighbouringPriorsAveragesTheirErrors) {
       own_error, fused_error, own_ate, fused_ate);
   EXPECT_LT(fused_error, 0.8 * own_error);
   EXPECT_LT(fused_ate, 1.2 * own_ate);
+}
+
+// A depth prior whose scale drifts along the sequence (here 1.0 → 1.2 over 60 frames, as a
+// learned model's does where the view changes) drags the map's scale with it; known camera
+// positions (a robot's, carried into the SLAM frame by one similarity, as the pipeline does) in a
+// second global BA take the scale along the way from them: the keyframes' depth scales spread less
+// and the trajectory's shape is closer to the truth.
+TEST(Slam, KnownPositionsCorrectAPriorsScaleDrift) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(60, rng);
+  Slam slam(s.camera, TestOptions());
+  for (size_t k = 0; k < s.images.size(); ++k) {
+    const double drift = 1.0 + 0.2 * static_cast<double>(k) / (s.images.size() - 1);
+    slam.Track({s.images[k], s.depths[k] * (10.0 * drift), {}, s.t_ns[k], {}});
+  }
+  slam.Finish();
+  auto spread = [&]() {
+    std::vector<double> scales;
+    for (const KeyframeResult& kf : slam.keyframes()) scales.push_back(Median(DepthRatios(kf, s)));
+    const double m = Median(scales);
+    double v = 0;
+    for (double x : scales) v += std::pow(std::log(x / m), 2) / scales.size();
+    return std::sqrt(v);
+  };
+  const double spread_before = spread();
+  const double ate_before = 10.0 * ComputeAte(slam.trajectory(), s, true).rmse;
+  // The true positions (mm) into the SLAM frame through the similarity of the trajectory.
+  std::vector<Vec3> src, dst;
+  for (size_t k = 0; k < s.poses.size(); ++k) {
+    src.push_back(10.0 * s.poses[k].translation());
+    dst.push_back(slam.trajectory().At(s.t_ns[k])->translation());
+  }
+  const Sim3 slam_from_true = AlignUmeyama(src, dst, true).dst_from_src;
+  std::vector<KnownPosition> known;
+  for (const KeyframeResult& kf : slam.keyframes()) {
+    const Vec3 truth = 10.0 * s.poses[kf.frame_index].translation();
+    known.push_back({kf.t_ns, slam_from_true * truth, 0.05 * slam_from_true.scale()});
+  }
+  slam.RefineWithPositions(known);
+  const double spread_after = spread();
+  const double ate_after = 10.0 * ComputeAte(slam.trajectory(), s, true).rmse;
+  std::printf("drifting prior: keyframe scale spread %.4f → %.4f, Sim3 ATE %.4f → %.4f mm\n",
+              spread_before, spread_after, ate_before, ate_after);
+  EXPECT_GT(slam.timing().refine_s, 0);
+  EXPECT_LT(spread_after, 0.5 * spread_before);
+  EXPECT_LT(ate_after, ate_before);
+  // Bad positions are one clear error.
+  known.front().sigma = 0;
+  EXPECT_THROW(slam.RefineWithPositions(known), perseus::Error);
 }
 
 // A depth source in place of a per-frame prior is asked only for the frames that become
