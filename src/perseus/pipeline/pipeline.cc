@@ -56,6 +56,9 @@ void PipelineOptions::Validate() const {
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
   PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
   PERSEUS_CHECK(scale_drift.Check(), "run: invalid scale drift options");
+  PERSEUS_CHECK(robot_refinement.robot_noise_mm > 0 &&
+                    robot_refinement.smoothing_half_window_s >= 0 && robot_refinement.slam.Check(),
+                "run: invalid robot refinement options (registration.robot_refinement_*)");
   PERSEUS_CHECK(model_threads >= 1 && queue_capacity >= 1, "run: invalid thread options");
 }
 
@@ -335,6 +338,33 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.live_fps = summary.frames / std::max(1e-9, streaming.ElapsedSeconds());
   progress.Finish("global BA ...");
   slam.Finish();
+  if (!options.robot_log.empty() && options.robot_refinement.enabled) {
+    // The robot's camera positions at the keyframes, into the SLAM frame through a first
+    // similarity (and its clock offset), as position priors of one more global BA.
+    const registration::TrajectoryAlignment first = registration::AlignTrajectoryToRobot(
+        slam.trajectory(), robot, ee_from_cam, options.registration);
+    const Sim3 slam_from_base = first.base_from_slam.Inverse();
+    const auto& rr = options.robot_refinement;
+    const int64_t half_window =
+        static_cast<int64_t>(std::llround(rr.smoothing_half_window_s * 1e9));
+    std::vector<slam::KnownPosition> positions;
+    for (const slam::KeyframeResult& kf : slam.keyframes()) {
+      int samples = 0;
+      std::optional<Vec3> q = registration::SmoothedRobotCameraPosition(
+          robot, ee_from_cam, kf.t_ns, first.time_offset_ns, half_window, &samples);
+      if (!q) {
+        const auto base_from_ee = robot.At(kf.t_ns + first.time_offset_ns);
+        if (!base_from_ee) continue;
+        q = (*base_from_ee * ee_from_cam).translation();
+        samples = 1;
+      }
+      const double sigma_mm = rr.robot_noise_mm / std::sqrt(static_cast<double>(samples));
+      positions.push_back({kf.t_ns, slam_from_base * *q, sigma_mm / first.base_from_slam.scale()});
+    }
+    progress.Finish(
+        fmt::format("global BA with the robot's positions ({} keyframes) ...", positions.size()));
+    slam.RefineWithPositions(positions, rr.slam);
+  }
 
   // Per-frame tracking time and status.
   const auto& results = slam.frame_results();
@@ -357,7 +387,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   }
   const slam::SlamTiming& st = slam.timing();
   summary.global_ba_s = st.global_ba_s;
+  summary.robot_refinement_s = st.refine_s;
   timing_rows.push_back(fmt::format("-1,0,global_ba,{:.4f}\n", st.global_ba_s * 1e3));
+  if (st.refine_s > 0)
+    timing_rows.push_back(fmt::format("-1,0,robot_refinement,{:.4f}\n", st.refine_s * 1e3));
   timing_rows.push_back(fmt::format("-1,0,trajectory_filler,{:.4f}\n", st.filler_s * 1e3));
   summary.restarts = slam.num_restarts();
   if (summary.frames_lost > 0) {
@@ -524,7 +557,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
                      summary.ms_segmentation + summary.ms_mapping + st.filler_s * 1e3;
   summary.ms_per_frame_before_global_ba = online_ms / std::max(1, summary.frames);
   summary.ms_per_frame_after_global_ba =
-      (online_ms + st.global_ba_s * 1e3) / std::max(1, summary.frames);
+      (online_ms + (st.global_ba_s + st.refine_s) * 1e3) / std::max(1, summary.frames);
   summary.out_dir = output.target();
 
   nlohmann::json j;
@@ -546,6 +579,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     j["keyframe_depth_error_scale"] = summary.depth_error_scale;
   }
   j["global_ba_s"] = summary.global_ba_s;
+  if (summary.robot_refinement_s > 0) j["robot_refinement_s"] = summary.robot_refinement_s;
   if (depth) {
     j["depth_model_frames"] = summary.depth_frames;  // the keyframes (and rejected candidates)
     j["depth_prior_dropped_frames"] = summary.depth_invalid_frames;
@@ -684,6 +718,13 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
           {{"with_scale", field(&o->registration.with_scale)},
            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
            {"scale_drift", field(&o->scale_drift.enabled)},
+           {"robot_refinement", field(&o->robot_refinement.enabled)},
+           {"robot_refinement_noise_mm", field(&o->robot_refinement.robot_noise_mm)},
+           {"robot_refinement_smoothing_s", field(&o->robot_refinement.smoothing_half_window_s)},
+           {"robot_refinement_information", field(&o->robot_refinement.slam.information_scale)},
+           {"robot_refinement_rounds", field(&o->robot_refinement.slam.rounds)},
+           {"robot_refinement_prior_scale_freedom",
+            field(&o->robot_refinement.slam.prior_scale_freedom)},
            {"scale_drift_knot_spacing_s", field(&o->scale_drift.knot_spacing_s)},
            {"scale_drift_change_per_knot", field(&o->scale_drift.max_change_per_knot)},
            {"max_time_offset_ms", [&](const YAML::Node& n) {
@@ -706,6 +747,8 @@ std::string FormatRunSummary(const RunSummary& s) {
   row("time per frame before global BA", fmt::format("{:.1f} ms", s.ms_per_frame_before_global_ba));
   row("time per frame after global BA", fmt::format("{:.1f} ms", s.ms_per_frame_after_global_ba));
   row("global BA", fmt::format("{:.2f} s", s.global_ba_s));
+  if (s.robot_refinement_s > 0)
+    row("  again with the robot's positions", fmt::format("{:.2f} s", s.robot_refinement_s));
   if (std::isfinite(s.keyframe_depth_error)) {
     row("keyframe depth error (median rel.)",
         fmt::format("{:.2f} %", 100 * s.keyframe_depth_error));

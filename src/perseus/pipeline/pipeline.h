@@ -93,6 +93,18 @@ struct PipelineOptions {
   // After the one similarity, the scale drift along the trajectory against the robot
   // (registration/scale_drift.h); each keyframe's points and depth follow their own similarity.
   registration::ScaleDriftOptions scale_drift;
+  // With a robot log: after the global BA, the robot's camera positions (through a first
+  // similarity) join the BA as position priors (slam::Slam::RefineWithPositions), so that the
+  // trajectory's and the depths' scale follow the robot along the way; the registration and the
+  // scale drift are then fitted to the refined trajectory.
+  struct RobotRefinement {
+    bool enabled = true;
+    double robot_noise_mm = 0.25;  // per axis, one sample of the robot-held camera's position
+    // Each keyframe's position: a line fitted to the log's samples within ± this
+    // (registration::SmoothedRobotCameraPosition), its σ robot_noise_mm / √samples.
+    double smoothing_half_window_s = 0.15;
+    slam::PositionRefinementOptions slam;
+  } robot_refinement;
   int model_threads = 2;
   bool threaded = false;
   size_t queue_capacity = 8;
@@ -119,6 +131,7 @@ struct RunSummary {
   double ms_per_frame_before_global_ba = 0;  // online work per frame
   double ms_per_frame_after_global_ba = 0;   // including the global BA
   double global_ba_s = 0;
+  double robot_refinement_s = 0;  // 0: not run
   double ms_preprocess = 0, ms_depth = 0, ms_track = 0, ms_segmentation = 0, ms_mapping = 0;
   // Median relative error of the keyframes' grid depth against gt_depth (NaN without it): as
   // estimated in metric runs, after the median ratio gt / estimate (depth_error_scale) in

@@ -91,6 +91,7 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_GE(s.keyframes, 4);
   EXPECT_LE(s.frames_lost, 2);
   EXPECT_TRUE(s.registered);
+  EXPECT_GT(s.robot_refinement_s, 0) << "the robot's positions joined a second global BA";
   EXPECT_GT(s.points, 1000u);
   EXPECT_GT(s.target_points, 0u);
   for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum",
@@ -308,7 +309,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
       "       finish_threads: 1}\n"
       "map: {min_parallax_deg: 2.5}\n"
-      "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3}\n");
+      "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3, robot_refinement: false,\n"
+      "               robot_refinement_information: 0.5, robot_refinement_smoothing_s: 0.1}\n");
   PipelineOptions o;
   const PipelineOptions defaults;
   ApplyRunConfig(path, &o);
@@ -326,6 +328,10 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
   EXPECT_FALSE(o.scale_drift.enabled);
   EXPECT_DOUBLE_EQ(o.scale_drift.knot_spacing_s, 3.0);
+  EXPECT_FALSE(o.robot_refinement.enabled);
+  EXPECT_DOUBLE_EQ(o.robot_refinement.slam.information_scale, 0.5);
+  EXPECT_DOUBLE_EQ(o.robot_refinement.smoothing_half_window_s, 0.1);
+  EXPECT_EQ(o.robot_refinement.slam.rounds, defaults.robot_refinement.slam.rounds);
   EXPECT_DOUBLE_EQ(o.slam.motion_threshold, defaults.slam.motion_threshold);
   EXPECT_EQ(o.slam.backend_ba_iterations, defaults.slam.backend_ba_iterations);
 }
