@@ -18,7 +18,7 @@ bool SegmentedMapOptions::Check() const {
          min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
          max_relative_depth_difference > 0 && min_inverse_depth >= 0 &&
          max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90 &&
-         min_prior_support >= 0 && min_prior_support <= 1;
+         min_prior_support >= 0 && min_prior_support <= 1 && target_margin_px >= 0;
 }
 
 namespace {
@@ -118,6 +118,15 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
     cv::Mat labels;
     if (!kf.labels.empty()) {
       cv::resize(kf.labels, labels, kf.image.size(), 0, 0, cv::INTER_NEAREST);
+      if (options.target_margin_px > 0) {
+        // Erode "any target" (outside the image counts as target: the border is not label 0).
+        const int m = options.target_margin_px;
+        cv::Mat inner;
+        cv::erode(labels > 0, inner,
+                  cv::getStructuringElement(cv::MORPH_RECT, {2 * m + 1, 2 * m + 1}),
+                  cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
+        labels.setTo(0, inner == 0);
+      }
     }
     const double cos_min_parallax = std::cos(options.min_parallax_deg * M_PI / 180.0);
     const int lo = std::max(0, k - options.num_neighbours);

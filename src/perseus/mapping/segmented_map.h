@@ -79,6 +79,13 @@ struct SegmentedMapOptions {
   // segmentation precision 94.6 against 93.0%, Hausdorff 7.6 against 12.1 mm; 0.34 gave 97.3%
   // but halved the CAO tumour points.)
   double min_prior_support = 0.15;
+  // Target pixels within this many pixels (image resolution, square neighbourhood) of a pixel of
+  // label 0 are labelled 0: the points stay in the map, but the target clouds keep a margin
+  // inside the label map's border, where a label map is least sure and where any error of the
+  // geometry carries a point across. Borders between two target classes are kept. 0 = off.
+  // (`perseus bench` RGB-D: of the target points that re-project outside the true target in
+  // other keyframes, all lie within 7 px of it and 39% within 1.5 px.)
+  int target_margin_px = 1;
 
   bool Check() const;
 };

@@ -71,7 +71,9 @@ const std::vector<ClassInfo> kClasses = {{0, "wall", Color8(200, 200, 200)},
 TEST(SegmentedMap, DefaultOptionsAreValid) { EXPECT_TRUE(SegmentedMapOptions().Check()); }
 
 TEST(SegmentedMap, PointsLieOnTheSurfaceAndCarryTheirLabels) {
-  const SegmentedMap map = BuildSegmentedMap(MakeKeyframes(6), kClasses);
+  SegmentedMapOptions o;
+  o.target_margin_px = 0;  // every label as given (the margin: the next test)
+  const SegmentedMap map = BuildSegmentedMap(MakeKeyframes(6), kClasses, o);
   ASSERT_GT(map.all.size(), 6u * 48 * 48 / 2);  // most pixels survive the filter
   double worst = 0;
   int label_errors = 0;
@@ -96,6 +98,32 @@ TEST(SegmentedMap, PointsLieOnTheSurfaceAndCarryTheirLabels) {
   // Each point keeps its keyframe and pixel.
   EXPECT_EQ(map.all.keyframes.size(), map.all.size());
   EXPECT_LT(map.all.pixels.back(), 96u * 96u);
+}
+
+TEST(SegmentedMap, TargetCloudsKeepAMarginInsideTheLabelBorder) {
+  SegmentedMapOptions none, two;
+  none.target_margin_px = 0;
+  two.target_margin_px = 2;
+  const SegmentedMap a = BuildSegmentedMap(MakeKeyframes(6), kClasses, none);
+  const SegmentedMap b = BuildSegmentedMap(MakeKeyframes(6), kClasses, two);
+  // The same points, fewer of them target, and those at least ~2 px (0.25 units at the plane)
+  // inside their disc.
+  ASSERT_EQ(a.all.size(), b.all.size());
+  EXPECT_LT(b.target.size(), a.target.size());
+  EXPECT_GT(b.target.size(), a.target.size() / 2);
+  double closest = 1e9;
+  for (size_t i = 0; i < b.all.size(); ++i) {
+    EXPECT_EQ(a.all.points[i], b.all.points[i]);
+    const Eigen::Vector3f& p = b.all.points[i];
+    if (b.all.labels[i] == 1) closest = std::min(closest, 2.0 - std::hypot(p.x() - 1.0, p.y()));
+    if (b.all.labels[i] == 2)
+      closest = std::min(closest, 1.0 - std::hypot(p.x() + 2.0, p.y() - 1.0));
+    if (b.all.labels[i] != 0) EXPECT_EQ(b.all.labels[i], a.all.labels[i]);
+  }
+  EXPECT_GT(closest, 0.15);
+  SegmentedMapOptions bad;
+  bad.target_margin_px = -1;
+  EXPECT_FALSE(bad.Check());
 }
 
 TEST(SegmentedMap, MultiViewFilterRemovesAnInconsistentKeyframe) {
