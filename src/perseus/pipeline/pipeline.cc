@@ -338,7 +338,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.live_fps = summary.frames / std::max(1e-9, streaming.ElapsedSeconds());
   progress.Finish("global BA ...");
   slam.Finish();
-  if (!options.robot_log.empty() && options.robot_refinement.enabled) {
+  if (!options.robot_log.empty() && options.robot_refinement.enabled &&
+      (slam.metric() || options.robot_refinement.in_rgb_mode)) {
     // The robot's camera positions at the keyframes, into the SLAM frame through a first
     // similarity (and its clock offset), as position priors of one more global BA.
     const registration::TrajectoryAlignment first = registration::AlignTrajectoryToRobot(
@@ -713,12 +714,14 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
                   {"max_depth_over_median", field(&o->map.max_depth_over_median)},
                   {"min_parallax_deg", field(&o->map.min_parallax_deg)},
-                  {"min_prior_support", field(&o->map.min_prior_support)}});
+                  {"min_prior_support", field(&o->map.min_prior_support)},
+                  {"target_margin_px", field(&o->map.target_margin_px)}});
   section("registration",
           {{"with_scale", field(&o->registration.with_scale)},
            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
            {"scale_drift", field(&o->scale_drift.enabled)},
            {"robot_refinement", field(&o->robot_refinement.enabled)},
+           {"robot_refinement_in_rgb_mode", field(&o->robot_refinement.in_rgb_mode)},
            {"robot_refinement_noise_mm", field(&o->robot_refinement.robot_noise_mm)},
            {"robot_refinement_smoothing_s", field(&o->robot_refinement.smoothing_half_window_s)},
            {"robot_refinement_information", field(&o->robot_refinement.slam.information_scale)},

@@ -99,6 +99,14 @@ struct PipelineOptions {
   // scale drift are then fitted to the refined trajectory.
   struct RobotRefinement {
     bool enabled = true;
+    // In RGB (monocular) mode as well. Off by default: there the scale wanders by tens of
+    // percent and one refinement from SLAM's own state leaves the depths behind the positions
+    // (`perseus bench` RGB, without → with: trajectory ATE 1.258/1.001/1.114/1.211/2.878/2.787 →
+    // 0.379/0.190/0.273/0.521/0.890/0.634 mm, but segmentation precision 98.8/96.6/97.3/97.1/
+    // 99.0/98.0 → 95.4/95.3/95.8/94.8/88.3/92.8% and Chamfer worse on four of six; starting it
+    // from the keyframes moved to the robot's positions with their depth rescaled by the local
+    // scale was no better: cao-1 / bph-2 segmentation precision 96.8 / 83.5%).
+    bool in_rgb_mode = false;
     double robot_noise_mm = 0.25;  // per axis, one sample of the robot-held camera's position
     // Each keyframe's position: a line fitted to the log's samples within ± this
     // (registration::SmoothedRobotCameraPosition), its σ robot_noise_mm / √samples.
