@@ -267,17 +267,32 @@ TEST(DenseBA, ResultDoesNotDependOnThreading) {
   EXPECT_EQ(P.depths, Q.depths);
 }
 
+// Only one fixed pose leaves the scale free: the problem starts at half the true scale (inverse
+// depth doubled, translations from the first pose halved).
+void StartAtHalfScale(SyntheticBAProblem* P) {
+  for (size_t k = 1; k < P->poses.size(); ++k)
+    P->poses[k].translation() = P->poses[0].translation() + 0.5 * (P->true_poses[k].translation() -
+                                                                   P->true_poses[0].translation());
+  for (auto& d : P->depths)
+    for (float& r : d) r *= 2.0f;
+}
+
+// Mean of estimated over true inverse depth over every pixel of every keyframe.
+double MeanDepthRatio(const SyntheticBAProblem& P) {
+  double ratio = 0;
+  int count = 0;
+  for (size_t k = 0; k < P.depths.size(); ++k)
+    for (size_t p = 0; p < P.depths[k].size(); ++p, ++count)
+      ratio += P.depths[k][p] / P.true_depths[k][p];
+  return ratio / count;
+}
+
 TEST(DenseBA, DepthPriorPullsScaleToThePriors) {
   Rng rng = testing::TestRng();
   SyntheticBAProblemOptions o;
   SyntheticBAProblem P = MakeSyntheticBAProblem(o, rng);
-  // Only one fixed pose: flow alone leaves the scale free. Start at half the true scale (inverse
-  // depth doubled, translations halved) and give a prior at the true scale.
-  for (size_t k = 1; k < P.poses.size(); ++k)
-    P.poses[k].translation() = P.poses[0].translation() + 0.5 * (P.true_poses[k].translation() -
-                                                                 P.true_poses[0].translation());
-  for (auto& d : P.depths)
-    for (float& r : d) r *= 2.0f;
+  // From half the true scale, with a depth prior at the true scale.
+  StartAtHalfScale(&P);
   std::vector<std::vector<float>> priors = P.true_depths;
   std::vector<BAKeyframe> kfs = P.Keyframes(1);
   for (size_t k = 0; k < kfs.size(); ++k) kfs[k].inv_depth_prior = priors[k].data();
@@ -285,13 +300,7 @@ TEST(DenseBA, DepthPriorPullsScaleToThePriors) {
   opt.iterations = 20;
   opt.adaptive_damping = true;
   RunDenseBA(P.cam, kfs, P.Edges(), opt);
-  double ratio = 0;
-  int count = 0;
-  for (size_t k = 0; k < P.depths.size(); ++k)
-    for (size_t p = 0; p < P.depths[k].size(); ++p, ++count)
-      ratio += P.depths[k][p] / P.true_depths[k][p];
-  ratio /= count;
-  EXPECT_NEAR(ratio, 1.0, 0.01);
+  EXPECT_NEAR(MeanDepthRatio(P), 1.0, 0.01);
   const double path_est = (P.poses.back().translation() - P.poses[0].translation()).norm();
   const double path_true =
       (P.true_poses.back().translation() - P.true_poses[0].translation()).norm();
@@ -299,11 +308,7 @@ TEST(DenseBA, DepthPriorPullsScaleToThePriors) {
 
   // Without the prior, the scale stays where it started (the flow does not see it).
   SyntheticBAProblem Q = MakeSyntheticBAProblem(o, rng);
-  for (size_t k = 1; k < Q.poses.size(); ++k)
-    Q.poses[k].translation() = Q.poses[0].translation() + 0.5 * (Q.true_poses[k].translation() -
-                                                                 Q.true_poses[0].translation());
-  for (auto& d : Q.depths)
-    for (float& r : d) r *= 2.0f;
+  StartAtHalfScale(&Q);
   std::vector<BAKeyframe> kq = Q.Keyframes(1);
   RunDenseBA(Q.cam, kq, Q.Edges(), opt);
   const double path_q = (Q.poses.back().translation() - Q.poses[0].translation()).norm();
@@ -317,11 +322,7 @@ TEST(DenseBA, PositionPriorsPullTheScaleToTheirs) {
   Rng rng = testing::TestRng();
   SyntheticBAProblemOptions o;
   SyntheticBAProblem P = MakeSyntheticBAProblem(o, rng);
-  for (size_t k = 1; k < P.poses.size(); ++k)
-    P.poses[k].translation() = P.poses[0].translation() + 0.5 * (P.true_poses[k].translation() -
-                                                                 P.true_poses[0].translation());
-  for (auto& d : P.depths)
-    for (float& r : d) r *= 2.0f;
+  StartAtHalfScale(&P);
   std::vector<Vec3> positions;
   for (const SE3& T : P.true_poses) positions.push_back(T.translation());
   std::vector<BAKeyframe> kfs = P.Keyframes(1);
@@ -334,12 +335,7 @@ TEST(DenseBA, PositionPriorsPullTheScaleToTheirs) {
   opt.adaptive_damping = true;
   const DenseBASummary s = RunDenseBA(P.cam, kfs, P.Edges(), opt);
   EXPECT_LT(s.final_cost, 1e-6 * s.initial_cost);
-  double ratio = 0;
-  int count = 0;
-  for (size_t k = 0; k < P.depths.size(); ++k)
-    for (size_t p = 0; p < P.depths[k].size(); ++p, ++count)
-      ratio += P.depths[k][p] / P.true_depths[k][p];
-  EXPECT_NEAR(ratio / count, 1.0, 0.01);
+  EXPECT_NEAR(MeanDepthRatio(P), 1.0, 0.01);
   for (size_t k = 0; k < P.poses.size(); ++k)
     EXPECT_LT((P.poses[k].translation() - positions[k]).norm(), 1e-3) << "keyframe " << k;
 }
