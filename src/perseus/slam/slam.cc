@@ -846,16 +846,12 @@ class Slam::Impl {
                         n, pairs, chosen.size());
       std::map<int64_t, int> slot;
       for (int k = 0; k < n; ++k) slot[seg[k]->id] = k;
-      if (solve_first) {
-        std::vector<Edge*> measured;
-        for (Edge& e : edges_)
-          if (slot.count(e.i) && slot.count(e.j) && e.measured) measured.push_back(&e);
-        RunBA(seg, 0, n, measured, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
-      }
+      std::vector<Edge*> active;  // the segment's edges (RunBA skips unmeasured ones)
+      for (Edge& e : edges_)
+        if (slot.count(e.i) && slot.count(e.j)) active.push_back(&e);
+      if (solve_first)
+        RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
       for (int round = 0; round < rounds; ++round) {
-        std::vector<Edge*> active;
-        for (Edge& e : edges_)
-          if (slot.count(e.i) && slot.count(e.j)) active.push_back(&e);
         ForEachWithEstimator(static_cast<int>(active.size()),
                              [&](int k, CorrespondenceEstimator* est) { Measure(active[k], est); });
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
