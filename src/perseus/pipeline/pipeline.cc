@@ -688,6 +688,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"motion_threshold", field(&o->slam.motion_threshold)},
            {"global_ba", field(&o->slam.global_ba)},
            {"prior_weight", field(&o->slam.prior_weight)},
+           {"prior_relative_exponent", field(&o->slam.prior_relative_exponent)},
            {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
            {"prior_fusion_neighbours", field(&o->slam.prior_fusion_neighbours)},
            {"prior_fusion_in_frontend", field(&o->slam.prior_fusion_in_frontend)},

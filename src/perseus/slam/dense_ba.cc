@@ -249,14 +249,47 @@ struct Linearization {
   int valid = 0;
 };
 
+// The prior term's weight α w per grid pixel of a keyframe (DenseBAOptions::
+// prior_relative_exponent); 0 where the keyframe has no prior.
+std::vector<double> PriorWeights(const BAKeyframe& kf, int n, const DenseBAOptions& opt) {
+  std::vector<double> w(static_cast<size_t>(n), 0.0);
+  if (kf.inv_depth_prior == nullptr) return w;
+  double median = 0;
+  if (opt.prior_relative_exponent != 0) {
+    std::vector<float> positive;
+    positive.reserve(static_cast<size_t>(n));
+    for (int p = 0; p < n; ++p)
+      if (kf.inv_depth_prior[p] > 0) positive.push_back(kf.inv_depth_prior[p]);
+    if (!positive.empty()) {
+      auto mid = positive.begin() + static_cast<std::ptrdiff_t>(positive.size() / 2);
+      std::nth_element(positive.begin(), mid, positive.end());
+      median = *mid;
+    }
+  }
+  for (int p = 0; p < n; ++p) {
+    const float pr = kf.inv_depth_prior[p];
+    if (!(pr > 0)) continue;
+    double f = 1.0;
+    if (median > 0) {
+      const double r = median / pr;
+      f = opt.prior_relative_exponent == 2.0 ? r * r : std::pow(r, opt.prior_relative_exponent);
+      f = std::clamp(f, 1.0, 16.0);
+    }
+    w[static_cast<size_t>(p)] = opt.prior_weight * f;
+  }
+  return w;
+}
+
 double PriorCost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
                  const DenseBAOptions& opt) {
   double cost = 0;
   for (const BAKeyframe& kf : kfs) {
     if (kf.inv_depth_prior == nullptr) continue;
+    const std::vector<double> w = PriorWeights(kf, cam.size(), opt);
     for (int p = 0; p < cam.size(); ++p) {
-      const float pr = kf.inv_depth_prior[p];
-      if (pr > 0) cost += opt.prior_weight * std::pow(double(kf.inv_depth[p]) - pr, 2);
+      if (w[static_cast<size_t>(p)] > 0)
+        cost += w[static_cast<size_t>(p)] *
+                std::pow(double(kf.inv_depth[p]) - kf.inv_depth_prior[p], 2);
     }
   }
   return cost;
@@ -340,16 +373,19 @@ void Linearize(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
     }
     C *= 1.0 + lambda;
     const float* prior = kfs[k].inv_depth_prior;
+    const std::vector<double> w = PriorWeights(kfs[k], n, opt);
     for (int p = 0; p < n; ++p) {
-      if (prior != nullptr && prior[p] > 0) {
-        C[p] += opt.prior_weight;
-        b[p] += opt.prior_weight * (double(prior[p]) - kfs[k].inv_depth[p]);
+      const double wp = w[static_cast<size_t>(p)];
+      if (wp > 0) {
+        const double r = double(prior[p]) - kfs[k].inv_depth[p];
+        C[p] += wp;
+        b[p] += wp * r;
+        L->cost += wp * r * r;  // the prior's cost (PriorCost), from the same weights
       } else {
         C[p] += opt.depth_damping;
       }
     }
   }
-  L->cost += PriorCost(cam, kfs, opt);
 }
 
 // The rows of the pose–depth block for the depths of keyframe k: (pose slot, 6×n block).
@@ -493,7 +529,8 @@ GridCamera GridCamera::FromInput(int input_width, int input_height, double fx, d
 bool DenseBAOptions::Check() const {
   return iterations >= 0 && lambda >= 0 && pose_diagonal >= 0 && depth_damping > 0 &&
          confidence_scale > 0 && min_point_depth_ratio > 0 && min_inverse_depth > 0 &&
-         prior_weight >= 0 && huber_px >= 0 && photometric_weight >= 0 && photometric_huber > 0;
+         prior_weight >= 0 && std::isfinite(prior_relative_exponent) && huber_px >= 0 &&
+         photometric_weight >= 0 && photometric_huber > 0;
 }
 
 bool ProjectGridPixel(const GridCamera& cam, const SE3& world_from_cam_i,

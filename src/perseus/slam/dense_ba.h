@@ -60,8 +60,17 @@ struct DenseBAOptions {
   double min_point_depth_ratio = 0.25;
   // Inverse depth is clamped to at least this after every update.
   double min_inverse_depth = 1e-3;
-  // Weight α of the depth-prior term α (ρ − ρ_prior)² (RGB-D mode), at normalised scale.
+  // Weight α of the depth-prior term α w (ρ − ρ_prior)² (RGB-D mode), at normalised scale.
   double prior_weight = 0.05;
+  // How the prior's weight w varies over a keyframe: w = (ρ̄ / ρ_prior)^γ with ρ̄ the median of
+  // the keyframe's prior inverse depth, clamped to [1, 16]. γ = 0: one weight for every pixel
+  // (an error constant in inverse depth, as of a stereo disparity). γ = 2: pixels deeper than
+  // the median are held as firmly, relative to their depth, as those at the median, as suits a
+  // learned model's (or any) error in proportion to the depth: with one weight a 10% error costs
+  // four times less at twice the median depth, where the flow has the least parallax to say
+  // anything. Nearer pixels keep α (the flow has parallax there; weakening them made the near
+  // depth worse, slam/README.md).
+  double prior_relative_exponent = 0.0;
   // Huber threshold on each residual axis, grid pixels (0 = plain least squares).
   double huber_px = 0.0;
   // Weight of each photometric residual (per gray level², before confidence_scale) and its Huber

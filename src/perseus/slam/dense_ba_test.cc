@@ -152,8 +152,9 @@ TEST(DenseBA, GradientOfTheCostMatchesTheLinearSystem) {
   std::vector<PhotometricImage> photo;
   for (int k = 0; k < 3; ++k) photo.push_back(PatternImage(P.cam, 4, 0.2 * k));
   std::vector<float> prior(P.cam.size(), 0.0f);
-  for (int p = 0; p < P.cam.size(); p += 3) prior[p] = 0.9f;
+  for (int p = 0; p < P.cam.size(); p += 3) prior[p] = 0.6f + 0.1f * static_cast<float>(p % 7);
   DenseBAOptions opt;
+  opt.prior_relative_exponent = 2.0;  // weights that differ from pixel to pixel
   opt.huber_px = 0.2;
   opt.photometric_weight = 0.01;
   opt.photometric_huber = 1e3;  // smooth cost for the numerical derivative (Huber: flow term)
@@ -314,6 +315,33 @@ TEST(DenseBA, DepthPriorPullsScaleToThePriors) {
   const double path_q = (Q.poses.back().translation() - Q.poses[0].translation()).norm();
   const double path_qt = (Q.true_poses.back().translation() - Q.true_poses[0].translation()).norm();
   EXPECT_NEAR(path_q / path_qt, 0.5, 0.02);
+}
+
+TEST(DenseBA, RelativePriorWeighsTheSameDepthErrorAlikeNearAndFar) {
+  // One keyframe, no edges: the cost is the prior's alone. Half the pixels near (ρ = 2), half far
+  // (ρ = 0.5); each time one half is 10% too deep.
+  Rng rng = testing::TestRng();
+  SyntheticBAProblemOptions o;
+  o.num_keyframes = 2;
+  SyntheticBAProblem P = MakeSyntheticBAProblem(o, rng);
+  const int n = P.cam.size();
+  std::vector<float> prior(n);
+  for (int p = 0; p < n; ++p) prior[p] = p % 2 == 0 ? 2.0f : 0.5f;
+  auto cost_with_error_on = [&](int parity, double exponent) {
+    for (int p = 0; p < n; ++p) P.depths[0][p] = prior[p] / (p % 2 == parity ? 1.1f : 1.0f);
+    std::vector<BAKeyframe> kfs = P.Keyframes(1);
+    kfs[0].inv_depth_prior = prior.data();
+    kfs.resize(1);
+    DenseBAOptions opt;
+    opt.prior_relative_exponent = exponent;
+    return DenseBACost(P.cam, kfs, {}, opt);
+  };
+  const double near0 = cost_with_error_on(0, 0.0), far0 = cost_with_error_on(1, 0.0);
+  EXPECT_NEAR(near0 / far0, 16.0, 1e-3);  // one weight: the error in inverse depth counts
+  const double near2 = cost_with_error_on(0, 2.0), far2 = cost_with_error_on(1, 2.0);
+  EXPECT_NEAR(near2 / far2, 1.0, 1e-6);  // relative: the same 10% costs the same
+  EXPECT_GT(far2, far0);                 // and the far half is held firmer than with one weight
+  EXPECT_NEAR(near2, near0, 1e-12);      // at the median (and nearer) the weight stays α
 }
 
 TEST(DenseBA, PositionPriorsPullTheScaleToTheirs) {

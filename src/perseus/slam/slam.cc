@@ -645,6 +645,7 @@ class Slam::Impl {
     if (edges.empty()) return;
     ba.iterations = iterations;
     ba.prior_weight = opt_.prior_weight;
+    ba.prior_relative_exponent = opt_.prior_relative_exponent;
     ba.photometric_weight = opt_.photometric_weight;
     RunDenseBA(grid_, kfs, edges, ba);
   }

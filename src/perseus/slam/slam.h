@@ -111,6 +111,13 @@ struct SlamOptions {
 
   // RGB-D: weight of the depth prior inside BA (α at normalised scale).
   double prior_weight = 0.05;
+  // RGB-D: how the prior's weight varies with depth over a keyframe
+  // (DenseBAOptions::prior_relative_exponent; 0 = one weight, 2 = pixels beyond the median
+  // depth held to a relative error). 2 against 0: `perseus bench` RGB-D with the demo models,
+  // Hausdorff 3.09/2.75/4.56/6.10/7.95/9.39 → 3.18/2.76/2.70/4.39/8.26/11.19 mm, segmentation
+  // precision bph-2 93.3 → 95.3% (bph-1 97.7 → 95.1%); this module's benchmark, keyframe depth
+  // after one scale bph1 3.04 → 2.51%, cao1 2.52 → 2.30% (slam/README.md). 1 was in between.
+  double prior_relative_exponent = 2.0;
   // RGB-D: how far each keyframe's prior may be rescaled towards the scale its BA depth has
   // (0: the prior as given; 1: fully free, which leaves only the gauge to the priors). A learned
   // model's scale flickers by a few percent from frame to frame, more than the flow between
