@@ -18,7 +18,8 @@ bool SegmentedMapOptions::Check() const {
          min_agreeing_views >= 0 && min_agreeing_views <= 2 * num_neighbours &&
          max_relative_depth_difference > 0 && min_inverse_depth >= 0 &&
          max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90 &&
-         min_prior_support >= 0 && min_prior_support <= 1 && target_margin_px >= 0;
+         min_prior_support >= 0 && min_prior_support <= 1 && target_margin_px >= 0 &&
+         min_kept_neighbours >= 0 && min_kept_neighbours <= 8;
 }
 
 namespace {
@@ -74,6 +75,55 @@ cv::Mat DepthAtImage(const MapKeyframe& kf, const SegmentedMapOptions& options) 
   if (median > 0)
     depth.setTo(0.0f, depth > static_cast<float>(options.max_depth_over_median) * median);
   return depth;
+}
+
+// Keeps the entries of `v` whose `keep` flag is set, in order.
+template <typename T>
+void KeepFlagged(const std::vector<bool>& keep, std::vector<T>* v) {
+  if (v->empty()) return;
+  size_t out = 0;
+  for (size_t i = 0; i < v->size(); ++i)
+    if (keep[i]) (*v)[out++] = (*v)[i];
+  v->resize(out);
+}
+
+// Drops the points of one keyframe's cloud with fewer than `min_neighbours` kept points among
+// the 8 output pixels around theirs (`stride` apart): what survives the multi-view test alone,
+// amid pixels that all failed it, is a lucky agreement more often than a surface.
+void RemoveIsolatedPoints(int width, int height, int stride, int min_neighbours,
+                          PointCloud* cloud) {
+  if (min_neighbours <= 0 || cloud->empty()) return;
+  const int gw = (width + stride - 1) / stride, gh = (height + stride - 1) / stride;
+  std::vector<uint8_t> kept(static_cast<size_t>(gw) * gh, 0);
+  auto cell = [&](uint32_t pixel, int* gu, int* gv) {
+    *gu = static_cast<int>(pixel % static_cast<uint32_t>(width)) / stride;
+    *gv = static_cast<int>(pixel / static_cast<uint32_t>(width)) / stride;
+  };
+  for (uint32_t pixel : cloud->pixels) {
+    int gu, gv;
+    cell(pixel, &gu, &gv);
+    kept[static_cast<size_t>(gv) * gw + gu] = 1;
+  }
+  std::vector<bool> keep(cloud->size());
+  for (size_t i = 0; i < cloud->size(); ++i) {
+    int gu, gv;
+    cell(cloud->pixels[i], &gu, &gv);
+    int neighbours = 0;
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du) {
+        const int u = gu + du, v = gv + dv;
+        if ((du != 0 || dv != 0) && u >= 0 && v >= 0 && u < gw && v < gh)
+          neighbours += kept[static_cast<size_t>(v) * gw + u];
+      }
+    keep[i] = neighbours >= min_neighbours;
+  }
+  KeepFlagged(keep, &cloud->points);
+  KeepFlagged(keep, &cloud->colors);
+  KeepFlagged(keep, &cloud->labels);
+  KeepFlagged(keep, &cloud->confidences);
+  KeepFlagged(keep, &cloud->keyframes);
+  KeepFlagged(keep, &cloud->pixels);
+  KeepFlagged(keep, &cloud->normals);
 }
 
 }  // namespace
@@ -174,6 +224,8 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
         out.pixels.push_back(static_cast<uint32_t>(v * cam.width() + u));
       }
     }
+    RemoveIsolatedPoints(cam.width(), cam.height(), options.output_stride,
+                         options.min_kept_neighbours, &out);
   });
 
   SegmentedMap map;

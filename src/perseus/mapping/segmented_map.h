@@ -86,6 +86,12 @@ struct SegmentedMapOptions {
   // (`perseus bench` RGB-D: of the target points that re-project outside the true target in
   // other keyframes, all lie within 7 px of it and 39% within 1.5 px.)
   int target_margin_px = 1;
+  // A kept pixel needs at least this many kept pixels among the 8 output pixels around it in its
+  // keyframe (0 = off, 8 = all): isolated survivors of the tests above are mostly lucky
+  // agreements. (`perseus bench` RGB-D, 0 → 2: Hausdorff 3.18/2.76/2.70/4.39/8.26/11.19 →
+  // 2.65/2.76/2.70/4.24/4.51/9.13 mm for 0.6–1.3% of the points, coverage within 1 mm down by
+  // 0.2–1.6 points; README "Far depth held to the model, and no isolated points".)
+  int min_kept_neighbours = 2;
 
   bool Check() const;
 };

@@ -1,5 +1,6 @@
 #include "perseus/mapping/segmented_map.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -168,6 +169,39 @@ TEST(SegmentedMap, PixelsWhosePriorsDisagreedAreDroppedOnRequest) {
   EXPECT_EQ(count_left_right(supported, 1), count_left_right(all, 1));
   kfs[2].prior_support = cv::Mat(12, 12, CV_8U);
   EXPECT_THROW(BuildSegmentedMap(kfs, kClasses, o), Error);
+}
+
+// A pixel that passes every test amid pixels that all failed is dropped; a patch is kept.
+TEST(SegmentedMap, IsolatedPointsAreDropped) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(6);
+  // Keyframe 2 sees only one pixel at (60, 60) and a 3×3 patch of output pixels (stride 2)
+  // around (30, 30).
+  kfs[2].valid_mask = cv::Mat::zeros(96, 96, CV_8U);
+  kfs[2].valid_mask.at<uint8_t>(60, 60) = 255;
+  kfs[2].valid_mask(cv::Rect(28, 28, 5, 5)).setTo(255);
+  auto from_keyframe_2 = [&](const SegmentedMapOptions& o) {
+    std::vector<uint32_t> pixels;
+    const SegmentedMap map = BuildSegmentedMap(kfs, kClasses, o);
+    for (size_t i = 0; i < map.all.size(); ++i)
+      if (map.all.keyframes[i] == 2) pixels.push_back(map.all.pixels[i]);
+    return pixels;
+  };
+  SegmentedMapOptions o;
+  o.min_kept_neighbours = 0;
+  EXPECT_EQ(from_keyframe_2(o).size(), 10u);
+  o.min_kept_neighbours = 2;  // the default
+  const std::vector<uint32_t> kept = from_keyframe_2(o);
+  EXPECT_EQ(kept.size(), 9u);
+  EXPECT_EQ(std::count(kept.begin(), kept.end(), 60u * 96 + 60), 0);
+  o.min_kept_neighbours = 8;  // only the patch's centre has all eight
+  EXPECT_EQ(from_keyframe_2(o), std::vector<uint32_t>{30u * 96 + 30});
+  // Keyframes seen whole lose nothing at the default (an image corner has three neighbours).
+  SegmentedMapOptions off, on;
+  off.min_kept_neighbours = 0;
+  EXPECT_EQ(BuildSegmentedMap(MakeKeyframes(6), kClasses, off).all.size(),
+            BuildSegmentedMap(MakeKeyframes(6), kClasses, on).all.size());
+  o.min_kept_neighbours = 9;
+  EXPECT_FALSE(o.Check());
 }
 
 TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {

@@ -716,7 +716,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   {"max_depth_over_median", field(&o->map.max_depth_over_median)},
                   {"min_parallax_deg", field(&o->map.min_parallax_deg)},
                   {"min_prior_support", field(&o->map.min_prior_support)},
-                  {"target_margin_px", field(&o->map.target_margin_px)}});
+                  {"target_margin_px", field(&o->map.target_margin_px)},
+                  {"min_kept_neighbours", field(&o->map.min_kept_neighbours)}});
   section("registration",
           {{"with_scale", field(&o->registration.with_scale)},
            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
