@@ -249,47 +249,49 @@ struct Linearization {
   int valid = 0;
 };
 
-// The prior term's weight α w per grid pixel of a keyframe (DenseBAOptions::
-// prior_relative_exponent); 0 where the keyframe has no prior.
-std::vector<double> PriorWeights(const BAKeyframe& kf, int n, const DenseBAOptions& opt) {
-  std::vector<double> w(static_cast<size_t>(n), 0.0);
-  if (kf.inv_depth_prior == nullptr) return w;
-  double median = 0;
-  if (opt.prior_relative_exponent != 0) {
-    std::vector<float> positive;
-    positive.reserve(static_cast<size_t>(n));
-    for (int p = 0; p < n; ++p)
-      if (kf.inv_depth_prior[p] > 0) positive.push_back(kf.inv_depth_prior[p]);
-    if (!positive.empty()) {
-      auto mid = positive.begin() + static_cast<std::ptrdiff_t>(positive.size() / 2);
-      std::nth_element(positive.begin(), mid, positive.end());
-      median = *mid;
-    }
+// The median of each keyframe's prior inverse depth, which the prior's per-pixel weight refers to
+// (DenseBAOptions::prior_relative_exponent); 0 for a keyframe without a prior, and for every
+// keyframe when the weight is one for all pixels. The priors do not change during a BA call, so
+// it computes these once.
+std::vector<double> PriorMedians(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
+                                 const DenseBAOptions& opt) {
+  std::vector<double> medians(kfs.size(), 0.0);
+  if (opt.prior_relative_exponent == 0) return medians;
+  std::vector<float> positive;
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    const float* prior = kfs[k].inv_depth_prior;
+    if (prior == nullptr) continue;
+    positive.clear();
+    for (int p = 0; p < cam.size(); ++p)
+      if (prior[p] > 0) positive.push_back(prior[p]);
+    if (positive.empty()) continue;
+    auto mid = positive.begin() + static_cast<std::ptrdiff_t>(positive.size() / 2);
+    std::nth_element(positive.begin(), mid, positive.end());
+    medians[k] = *mid;
   }
-  for (int p = 0; p < n; ++p) {
-    const float pr = kf.inv_depth_prior[p];
-    if (!(pr > 0)) continue;
-    double f = 1.0;
-    if (median > 0) {
-      const double r = median / pr;
-      f = opt.prior_relative_exponent == 2.0 ? r * r : std::pow(r, opt.prior_relative_exponent);
-      f = std::clamp(f, 1.0, 16.0);
-    }
-    w[static_cast<size_t>(p)] = opt.prior_weight * f;
-  }
-  return w;
+  return medians;
+}
+
+// The prior term's weight α w at a pixel with prior inverse depth `prior` > 0 of a keyframe whose
+// prior has the given median.
+double PriorWeight(double median, float prior, const DenseBAOptions& opt) {
+  if (median <= 0) return opt.prior_weight;
+  const double r = median / prior;
+  const double f =
+      opt.prior_relative_exponent == 2.0 ? r * r : std::pow(r, opt.prior_relative_exponent);
+  return opt.prior_weight * std::clamp(f, 1.0, 16.0);
 }
 
 double PriorCost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
-                 const DenseBAOptions& opt) {
+                 const DenseBAOptions& opt, const std::vector<double>& medians) {
   double cost = 0;
-  for (const BAKeyframe& kf : kfs) {
-    if (kf.inv_depth_prior == nullptr) continue;
-    const std::vector<double> w = PriorWeights(kf, cam.size(), opt);
+  for (size_t k = 0; k < kfs.size(); ++k) {
+    const float* prior = kfs[k].inv_depth_prior;
+    if (prior == nullptr) continue;
     for (int p = 0; p < cam.size(); ++p) {
-      if (w[static_cast<size_t>(p)] > 0)
-        cost += w[static_cast<size_t>(p)] *
-                std::pow(double(kf.inv_depth[p]) - kf.inv_depth_prior[p], 2);
+      if (!(prior[p] > 0)) continue;
+      const double r = double(kfs[k].inv_depth[p]) - prior[p];
+      cost += PriorWeight(medians[k], prior[p], opt) * r * r;
     }
   }
   return cost;
@@ -307,8 +309,8 @@ double PositionCost(const std::vector<BAKeyframe>& kfs) {
 }
 
 void Linearize(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
-               const std::vector<BAEdge>& edges, const DenseBAOptions& opt, double lambda,
-               Linearization* L) {
+               const std::vector<BAEdge>& edges, const DenseBAOptions& opt,
+               const std::vector<double>& prior_medians, double lambda, Linearization* L) {
   const int nk = static_cast<int>(kfs.size());
   const int ne = static_cast<int>(edges.size());
   const int n = cam.size();
@@ -373,10 +375,9 @@ void Linearize(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
     }
     C *= 1.0 + lambda;
     const float* prior = kfs[k].inv_depth_prior;
-    const std::vector<double> w = PriorWeights(kfs[k], n, opt);
     for (int p = 0; p < n; ++p) {
-      const double wp = w[static_cast<size_t>(p)];
-      if (wp > 0) {
+      if (prior != nullptr && prior[p] > 0) {
+        const double wp = PriorWeight(prior_medians[k], prior[p], opt);
         const double r = double(prior[p]) - kfs[k].inv_depth[p];
         C[p] += wp;
         b[p] += wp * r;
@@ -549,10 +550,11 @@ bool ProjectGridPixel(const GridCamera& cam, const SE3& world_from_cam_i,
   return true;
 }
 
-double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
-                   const std::vector<BAEdge>& edges, const DenseBAOptions& opt,
-                   int* valid_residuals) {
-  CheckInputs(cam, kfs, edges, opt);
+namespace {
+
+double CostWithPriorMedians(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
+                            const std::vector<BAEdge>& edges, const DenseBAOptions& opt,
+                            const std::vector<double>& prior_medians, int* valid_residuals) {
   std::vector<double> costs(edges.size(), 0.0);
   std::vector<int> valid(edges.size(), 0);
   ForEach(static_cast<int>(edges.size()), opt.parallel, [&](int e) {
@@ -580,7 +582,7 @@ double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
       }
     }
   });
-  double cost = PriorCost(cam, kfs, opt) + PositionCost(kfs);
+  double cost = PriorCost(cam, kfs, opt, prior_medians) + PositionCost(kfs);
   int nvalid = 0;
   for (size_t e = 0; e < edges.size(); ++e) {
     cost += costs[e];
@@ -588,6 +590,15 @@ double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
   }
   if (valid_residuals != nullptr) *valid_residuals = nvalid;
   return cost;
+}
+
+}  // namespace
+
+double DenseBACost(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
+                   const std::vector<BAEdge>& edges, const DenseBAOptions& opt,
+                   int* valid_residuals) {
+  CheckInputs(cam, kfs, edges, opt);
+  return CostWithPriorMedians(cam, kfs, edges, opt, PriorMedians(cam, kfs, opt), valid_residuals);
 }
 
 DenseBASummary RunDenseBA(const GridCamera& cam, const std::vector<BAKeyframe>& kfs,
@@ -600,9 +611,10 @@ DenseBASummary RunDenseBA(const GridCamera& cam, const std::vector<BAKeyframe>& 
   Eigen::VectorXd dx;
   std::vector<Eigen::VectorXd> dd;
   bool have_cost = false;
+  const std::vector<double> prior_medians = PriorMedians(cam, kfs, opt);
   for (int it = 0; it < opt.iterations; ++it) {
     Stopwatch watch;
-    Linearize(cam, kfs, edges, opt, lambda, &L);
+    Linearize(cam, kfs, edges, opt, prior_medians, lambda, &L);
     summary.linearize_ms += watch.ElapsedMs();
     if (!have_cost) {
       summary.initial_cost = L.cost;
@@ -620,7 +632,7 @@ DenseBASummary RunDenseBA(const GridCamera& cam, const std::vector<BAKeyframe>& 
     const State before = Save(cam, kfs);
     Apply(cam, L, dx, dd, opt, kfs);
     int valid = 0;
-    const double cost = DenseBACost(cam, kfs, edges, opt, &valid);
+    const double cost = CostWithPriorMedians(cam, kfs, edges, opt, prior_medians, &valid);
     if (ok && cost <= L.cost) {
       summary.final_cost = cost;
       summary.valid_residuals = valid;
@@ -631,7 +643,8 @@ DenseBASummary RunDenseBA(const GridCamera& cam, const std::vector<BAKeyframe>& 
     }
   }
   if (!opt.adaptive_damping && summary.iterations > 0)
-    summary.final_cost = DenseBACost(cam, kfs, edges, opt, &summary.valid_residuals);
+    summary.final_cost =
+        CostWithPriorMedians(cam, kfs, edges, opt, prior_medians, &summary.valid_residuals);
   return summary;
 }
 
@@ -641,7 +654,7 @@ DenseBALinearSystem BuildDenseBALinearSystem(const GridCamera& cam,
                                              const DenseBAOptions& opt) {
   CheckInputs(cam, kfs, edges, opt);
   Linearization L;
-  Linearize(cam, kfs, edges, opt, opt.lambda, &L);
+  Linearize(cam, kfs, edges, opt, PriorMedians(cam, kfs, opt), opt.lambda, &L);
   const int nk = static_cast<int>(kfs.size());
   const int n = cam.size();
   const int np = 6 * L.num_free;
