@@ -19,7 +19,8 @@ bool SegmentedMapOptions::Check() const {
          max_relative_depth_difference > 0 && min_inverse_depth >= 0 &&
          max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90 &&
          min_prior_support >= 0 && min_prior_support <= 1 && target_margin_px >= 0 &&
-         min_kept_neighbours >= 0 && min_kept_neighbours <= 8;
+         min_kept_neighbours >= 0 && min_kept_neighbours <= 8 && min_keyframe_kept_share >= 0 &&
+         min_keyframe_kept_share <= 1;
 }
 
 namespace {
@@ -226,6 +227,11 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
     }
     RemoveIsolatedPoints(cam.width(), cam.height(), options.output_stride,
                          options.min_kept_neighbours, &out);
+    const int s = options.output_stride;
+    const double output_pixels = static_cast<double>((cam.width() + s - 1) / s) *
+                                 static_cast<double>((cam.height() + s - 1) / s);
+    if (static_cast<double>(out.size()) < options.min_keyframe_kept_share * output_pixels)
+      out = PointCloud();
   });
 
   SegmentedMap map;

@@ -187,6 +187,7 @@ TEST(SegmentedMap, IsolatedPointsAreDropped) {
     return pixels;
   };
   SegmentedMapOptions o;
+  o.min_keyframe_kept_share = 0;  // 10 of 48 × 48 output pixels: below the default share
   o.min_kept_neighbours = 0;
   EXPECT_EQ(from_keyframe_2(o).size(), 10u);
   o.min_kept_neighbours = 2;  // the default
@@ -202,6 +203,26 @@ TEST(SegmentedMap, IsolatedPointsAreDropped) {
             BuildSegmentedMap(MakeKeyframes(6), kClasses, on).all.size());
   o.min_kept_neighbours = 9;
   EXPECT_FALSE(o.Check());
+}
+
+// A keyframe of which almost nothing passes the tests keeps nothing.
+TEST(SegmentedMap, KeyframesThatKeepAlmostNothingKeepNothing) {
+  std::vector<MapKeyframe> kfs = MakeKeyframes(6);
+  // Keyframe 2 sees a 20 × 20 pixel patch: 100 of its 48 × 48 output pixels, 4.3%.
+  kfs[2].valid_mask = cv::Mat::zeros(96, 96, CV_8U);
+  kfs[2].valid_mask(cv::Rect(40, 40, 20, 20)).setTo(255);
+  auto count = [&](double share) {
+    SegmentedMapOptions o;
+    o.min_keyframe_kept_share = share;
+    const SegmentedMap map = BuildSegmentedMap(kfs, kClasses, o);
+    return std::count(map.all.keyframes.begin(), map.all.keyframes.end(), 2u);
+  };
+  EXPECT_EQ(count(0.0), 100);
+  EXPECT_EQ(count(0.005), 100);  // the default
+  EXPECT_EQ(count(0.05), 0);
+  SegmentedMapOptions bad;
+  bad.min_keyframe_kept_share = 1.5;
+  EXPECT_FALSE(bad.Check());
 }
 
 TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {

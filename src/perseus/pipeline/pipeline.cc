@@ -717,7 +717,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                   {"min_parallax_deg", field(&o->map.min_parallax_deg)},
                   {"min_prior_support", field(&o->map.min_prior_support)},
                   {"target_margin_px", field(&o->map.target_margin_px)},
-                  {"min_kept_neighbours", field(&o->map.min_kept_neighbours)}});
+                  {"min_kept_neighbours", field(&o->map.min_kept_neighbours)},
+                  {"min_keyframe_kept_share", field(&o->map.min_keyframe_kept_share)}});
   section("registration",
           {{"with_scale", field(&o->registration.with_scale)},
            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
