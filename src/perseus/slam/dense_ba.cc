@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 
 #include "perseus/util/check.h"
+#include "perseus/util/statistics.h"
 #include "perseus/util/timer.h"
 
 namespace perseus::slam {
@@ -257,17 +258,13 @@ std::vector<double> PriorMedians(const GridCamera& cam, const std::vector<BAKeyf
                                  const DenseBAOptions& opt) {
   std::vector<double> medians(kfs.size(), 0.0);
   if (opt.prior_relative_exponent == 0) return medians;
-  std::vector<float> positive;
   for (size_t k = 0; k < kfs.size(); ++k) {
     const float* prior = kfs[k].inv_depth_prior;
     if (prior == nullptr) continue;
-    positive.clear();
+    std::vector<float> positive;
     for (int p = 0; p < cam.size(); ++p)
       if (prior[p] > 0) positive.push_back(prior[p]);
-    if (positive.empty()) continue;
-    auto mid = positive.begin() + static_cast<std::ptrdiff_t>(positive.size() / 2);
-    std::nth_element(positive.begin(), mid, positive.end());
-    medians[k] = *mid;
+    medians[k] = Median(std::move(positive));  // 0 without any
   }
   return medians;
 }
