@@ -48,15 +48,44 @@ cv::Mat GainNormalised(const cv::Mat& g32, const cv::Mat& valid, double sigma) {
   return out;
 }
 
+// One OpenCV DIS search at a time, from the flow argument when it holds one (the caller's warm
+// start) and from zero otherwise. DIS keeps the last initial flow it was given and offers it as
+// a candidate to every later search, also to those given none (OpenCV 4.6: `initial_Ux` is only
+// ever overwritten); a search from zero after a warm one therefore gets a fresh instance.
+class DisSearch {
+ public:
+  explicit DisSearch(const CorrespondenceOptions& options) : options_(options) { Reset(); }
+
+  void Calc(const cv::Mat& from, const cv::Mat& to, cv::Mat& flow) {
+    const bool warm = flow.size() == from.size() && flow.type() == CV_32FC2;
+    if (!warm && holds_initial_flow_) Reset();
+    holds_initial_flow_ |= warm;
+    dis_->calc(from, to, flow);
+  }
+
+ private:
+  void Reset() {
+    dis_ = cv::DISOpticalFlow::create(options_.dis_preset);
+    dis_->setUseMeanNormalization(options_.mean_normalization);
+    dis_->setUseSpatialPropagation(true);
+    holds_initial_flow_ = false;
+  }
+
+  CorrespondenceOptions options_;
+  cv::Ptr<cv::DISOpticalFlow> dis_;
+  bool holds_initial_flow_ = false;
+};
+
 class FlowCorrespondence : public CorrespondenceEstimator {
  public:
   FlowCorrespondence(const GridCamera& grid, const CorrespondenceOptions& options)
-      : grid_(grid), opt_(options), work_(MakeWorkCamera(grid, options.work_stride)) {
+      : grid_(grid),
+        opt_(options),
+        work_(MakeWorkCamera(grid, options.work_stride)),
+        forward_(options),
+        backward_(options) {
     PERSEUS_CHECK(grid.Check(), "correspondence: invalid grid camera");
     PERSEUS_CHECK(options.Check(), "correspondence: invalid options");
-    dis_ = cv::DISOpticalFlow::create(options.dis_preset);
-    dis_->setUseMeanNormalization(options.mean_normalization);
-    dis_->setUseSpatialPropagation(true);
     if (options.light_falloff_gamma > 0) {
       linear_.resize(256);
       for (int v = 0; v < 256; ++v)
@@ -136,8 +165,8 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     cv::Mat& flow = warm_start->forward;
     cv::Mat& back = warm_start->backward;
-    dis_->calc(flow_i, flow_j, flow);
-    if (opt_.forward_backward) dis_->calc(flow_j, flow_i, back);
+    forward_.Calc(flow_i, flow_j, flow);
+    if (opt_.forward_backward) backward_.Calc(flow_j, flow_i, back);
     // 4. Compose: sample the prediction at x + f.
     pos_x_.create(H, W, CV_32F);
     pos_y_.create(H, W, CV_32F);
@@ -283,7 +312,7 @@ class FlowCorrespondence : public CorrespondenceEstimator {
   GridCamera grid_;
   CorrespondenceOptions opt_;
   WorkCamera work_;
-  cv::Ptr<cv::DISOpticalFlow> dis_;
+  DisSearch forward_, backward_;
   // Scratch images reused between edges (no per-edge allocation after the first), except own_:
   // the flows when the caller keeps none, released before every search so DIS starts from zero.
   ResidualFlow own_;

@@ -207,6 +207,34 @@ TEST(FlowCorrespondence, WarmStartKeepsTheFlowsOfTheLastSearch) {
   EXPECT_GT(e_again.fraction_weighted, 0.5);
 }
 
+// A search without a warm start starts from zero even right after a warm-started one (OpenCV's
+// DIS offers the last initial flow it was given to every later search unless it is renewed): the
+// tracker clears its warm start when it changes keyframe.
+TEST(FlowCorrespondence, ASearchFromZeroAfterAWarmStartIsFromZero) {
+  Rng rng = testing::TestRng();
+  const ForwardEdge edge = MakeForwardEdge(rng, 1.2f);
+  const Pair& p = edge.pair;
+  const CorrespondenceFrame &f0 = edge.f0, &f1 = edge.f1;
+  auto fresh = CreateFlowCorrespondence(p.grid, edge.options);
+  const EdgeMeasurement alone = fresh->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  auto used = CreateFlowCorrespondence(p.grid, edge.options);
+  ResidualFlow warm;
+  used->Estimate(f0, f1, p.T0, p.T1, edge.rho_bad.data(), &warm);
+  used->Estimate(f0, f1, p.T0, p.T1, edge.rho_bad.data(), &warm);  // from the flows just found
+  ASSERT_GT(cv::norm(warm.forward, cv::NORM_L1), 0.0);
+  const EdgeMeasurement after = used->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  ASSERT_EQ(alone.target.size(), after.target.size());
+  int compared = 0;
+  for (size_t k = 0; k < alone.target.size(); ++k) {
+    ASSERT_EQ(std::isnan(alone.target[k].x()), std::isnan(after.target[k].x())) << k;
+    if (std::isnan(alone.target[k].x())) continue;
+    ASSERT_EQ(alone.target[k], after.target[k]) << "grid pixel " << k;
+    ASSERT_EQ(alone.weight[k], after.weight[k]) << "grid pixel " << k;
+    ++compared;
+  }
+  EXPECT_GT(compared, static_cast<int>(alone.target.size()) / 2);
+}
+
 // The second view lit differently by a smooth gain field (the tip light nearer one side, a
 // different exposure): on gain-normalised images the flow is not pulled along the gain's
 // gradient.
