@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_invoke.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -165,8 +166,14 @@ class FlowCorrespondence : public CorrespondenceEstimator {
     }
     cv::Mat& flow = warm_start->forward;
     cv::Mat& back = warm_start->backward;
-    forward_.Calc(flow_i, flow_j, flow);
-    if (opt_.forward_backward) backward_.Calc(flow_j, flow_i, back);
+    // The two searches are independent: side by side on their own instances (each also splits
+    // its image into stripes, but a 192² DIS gains only 1.6× from two cores by itself).
+    if (opt_.forward_backward) {
+      tbb::parallel_invoke([&] { forward_.Calc(flow_i, flow_j, flow); },
+                           [&] { backward_.Calc(flow_j, flow_i, back); });
+    } else {
+      forward_.Calc(flow_i, flow_j, flow);
+    }
     // 4. Compose: sample the prediction at x + f.
     pos_x_.create(H, W, CV_32F);
     pos_y_.create(H, W, CV_32F);
