@@ -706,6 +706,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)},
            {"backend_light_falloff_gamma", field(&o->slam.backend_light_falloff_gamma)},
            {"finish_threads", field(&o->slam.finish_threads)},
+           {"frontend_threads", field(&o->slam.frontend_threads)},
            {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
            {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},
            {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)}});

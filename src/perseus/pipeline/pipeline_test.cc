@@ -307,7 +307,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "slam: {window: 30, photometric_weight: 0.01, photometric_in_frontend: false,\n"
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
-      "       finish_threads: 1}\n"
+      "       finish_threads: 1, frontend_threads: 1}\n"
       "map: {min_parallax_deg: 2.5}\n"
       "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3, robot_refinement: false,\n"
       "               robot_refinement_information: 0.5, robot_refinement_smoothing_s: 0.1}\n");
@@ -325,6 +325,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.backend_rounds, 5);
   EXPECT_EQ(o.slam.updates_per_keyframe, 3);
   EXPECT_EQ(o.slam.finish_threads, 1);
+  EXPECT_EQ(o.slam.frontend_threads, 1);
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
   EXPECT_FALSE(o.scale_drift.enabled);
   EXPECT_DOUBLE_EQ(o.scale_drift.knot_spacing_s, 3.0);

@@ -73,7 +73,7 @@ bool SlamOptions::Check() const {
          frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 &&
          prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && prior_fusion_neighbours >= 0 &&
          queue_capacity > 0 && max_lost_before_restart >= 1 && finish_threads >= 1 &&
-         backend_light_falloff_gamma >= 0;
+         frontend_threads >= 1 && backend_light_falloff_gamma >= 0;
 }
 
 class Slam::Impl {
@@ -514,16 +514,19 @@ class Slam::Impl {
     const int lo = std::max(0, n - opt_.window);
     std::map<int64_t, int> slot;
     for (int k = lo; k < n; ++k) slot[seg[k]->id] = k - lo;
-    std::vector<Edge*> active;
+    std::vector<Edge*> active, to_measure;
     for (Edge& e : edges_) {
       if (!slot.count(e.i) || !slot.count(e.j)) continue;
       // Edges from the newest keyframe start from its rough initial depth and are re-measured
       // while young; the others were predicted from a settled depth and are measured once.
       const bool young_from_newest = e.i == seg.back()->id && e.age < opt_.reestimate_updates;
-      if (!e.measured || reestimate_all || young_from_newest) Measure(&e);
+      if (!e.measured || reestimate_all || young_from_newest) to_measure.push_back(&e);
       ++e.age;
       active.push_back(&e);
     }
+    ForEachWithEstimator(static_cast<int>(to_measure.size()), opt_.frontend_threads,
+                         /*backend=*/false,
+                         [&](int k, CorrespondenceEstimator* est) { Measure(to_measure[k], est); });
     double best = 1.0;
     if (check_id >= 0) {
       best = 0;
@@ -536,7 +539,6 @@ class Slam::Impl {
     return best;
   }
 
-  void Measure(Edge* e) { Measure(e, estimator_.get()); }
   void Measure(Edge* e, CorrespondenceEstimator* estimator) const {
     const Keyframe* a = Find(e->i);
     const Keyframe* b = Find(e->j);
@@ -545,15 +547,18 @@ class Slam::Impl {
     e->measured = true;
   }
 
-  // Runs work(k, estimator) for every k in [0, n) on opt_.finish_threads threads, each with its
-  // own flow estimator (one is not thread-safe). The items must be independent; an estimator
-  // keeps nothing from one edge to the next, so the split does not change any result.
+  // Runs work(k, estimator) for every k in [0, n) on up to `threads` threads, each with its own
+  // flow estimator (one is not thread-safe): the frontend's (backend false) or the backend's. The
+  // items must be independent; an estimator keeps nothing from one edge to the next, so the
+  // split does not change any result.
   template <class Work>
-  void ForEachWithEstimator(int n, Work&& work) {
-    const int threads = std::clamp(opt_.finish_threads, 1, std::max(1, n));
-    // The estimators: the frontend's and helpers, or with backend_light_falloff_gamma their own.
+  void ForEachWithEstimator(int n, int threads_wanted, bool backend, Work&& work) {
+    if (n <= 0) return;
+    const int threads = std::clamp(threads_wanted, 1, n);
+    // The estimators: the frontend's and helpers, or with backend_light_falloff_gamma the
+    // backend's own.
     std::vector<CorrespondenceEstimator*> estimators;
-    if (opt_.backend_light_falloff_gamma > 0) {
+    if (backend && opt_.backend_light_falloff_gamma > 0) {
       CorrespondenceOptions o = opt_.correspondence;
       o.light_falloff_gamma = opt_.backend_light_falloff_gamma;
       while (static_cast<int>(backend_.size()) < threads)
@@ -853,7 +858,7 @@ class Slam::Impl {
       if (solve_first)
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
       for (int round = 0; round < rounds; ++round) {
-        ForEachWithEstimator(static_cast<int>(active.size()),
+        ForEachWithEstimator(static_cast<int>(active.size()), opt_.finish_threads, /*backend=*/true,
                              [&](int k, CorrespondenceEstimator* est) { Measure(active[k], est); });
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
       }
@@ -868,7 +873,7 @@ class Slam::Impl {
     // Every frame is independent: refined in parallel, each into its own slot.
     std::vector<std::optional<StampedPose>> filled(frames_.size());
     ForEachWithEstimator(
-        static_cast<int>(frames_.size()),
+        static_cast<int>(frames_.size()), opt_.finish_threads, /*backend=*/true,
         [&](int k, CorrespondenceEstimator* est) { filled[k] = FillFrame(frames_[k], est); });
     for (const auto& p : filled)
       if (p) poses.push_back(*p);
@@ -936,13 +941,12 @@ class Slam::Impl {
   int input_w_, input_h_;
   GridCamera grid_;
   std::unique_ptr<CorrespondenceEstimator> estimator_;
-  // Frame tracking has its own estimator: with one shared, results depended on which thread's
-  // estimator measured an edge at Finish() (presumably DIS state left by warm-started searches),
-  // and the edge measurements must not depend on that.
+  // Frame tracking has its own estimator, warm-started from frame to frame; the edges' searches
+  // start from zero.
   std::unique_ptr<CorrespondenceEstimator> tracker_;
   ResidualFlow track_flow_;  // the last tracking search's flows, against this keyframe
   int64_t track_flow_keyframe_ = -1;
-  std::vector<std::unique_ptr<CorrespondenceEstimator>> helpers_;  // more threads at Finish()
+  std::vector<std::unique_ptr<CorrespondenceEstimator>> helpers_;  // estimator_'s, more threads
   // With backend_light_falloff_gamma: the estimators of the work at Finish(), one per thread.
   std::vector<std::unique_ptr<CorrespondenceEstimator>> backend_;
   SE3 last_pose_, prev_pose_;

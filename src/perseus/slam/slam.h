@@ -97,6 +97,8 @@ struct SlamOptions {
   // correspondences and the non-keyframe refinement, each thread with its own flow estimator.
   // The results do not depend on it (every item is independent).
   int finish_threads = 2;
+  // Threads for the frontend's edge measurements of one update (likewise independent).
+  int frontend_threads = 2;
 
   // Dense direct photometric term in BA (0 = off, flow correspondences only): weight per
   // residual (gray levels², × confidence scale), residual pixels with squared gradient ≥

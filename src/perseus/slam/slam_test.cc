@@ -323,14 +323,14 @@ TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
   }
 }
 
-// The global BA's correspondences and the non-keyframe refinement run on several threads; the
-// result is the same as on one.
-TEST(Slam, FinishThreadsDoNotChangeTheResult) {
+// The frontend's edge measurements, the global BA's correspondences and the non-keyframe
+// refinement run on several threads; the result is the same as on one.
+TEST(Slam, ThreadsDoNotChangeTheResult) {
   Rng rng = testing::TestRng();
   const Sequence s = MakeSequence(30, rng);
   SlamOptions one = TestOptions(), two = TestOptions();
-  one.finish_threads = 1;
-  two.finish_threads = 2;
+  one.finish_threads = one.frontend_threads = 1;
+  two.finish_threads = two.frontend_threads = 2;
   Slam a(s.camera, one), b(s.camera, two);
   for (size_t k = 0; k < s.images.size(); ++k) a.Track({s.images[k], {}, {}, s.t_ns[k], {}});
   for (size_t k = 0; k < s.images.size(); ++k) b.Track({s.images[k], {}, {}, s.t_ns[k], {}});
