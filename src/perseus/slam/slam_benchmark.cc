@@ -1,13 +1,20 @@
-// One dense-BA Gauss–Newton iteration at the frontend's size: 25 keyframes, 48×48 grid,
-// ~100 edges (DESIGN §6).
+// The SLAM system's costs at the frontend's size (384×384 input, 48×48 grid, DESIGN §6): one
+// dense-BA iteration, one edge's correspondence, and the whole frontend.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/imgproc.hpp>
+
+#include "perseus/geometry/so3.h"
+#include "perseus/slam/correspondence.h"
 #include "perseus/slam/dense_ba.h"
+#include "perseus/slam/slam.h"
 #include "perseus/slam/synthetic_ba_problem.h"
+#include "perseus/slam/synthetic_scene.h"
 
 namespace perseus::slam {
 namespace {
 
+// One dense-BA Gauss–Newton iteration: 25 keyframes, ~100 edges.
 void BM_DenseBAIteration(benchmark::State& state) {
   Rng rng(7);
   SyntheticBAProblemOptions o;
@@ -38,17 +45,7 @@ void BM_DenseBAIteration(benchmark::State& state) {
 }
 BENCHMARK(BM_DenseBAIteration)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
-}  // namespace
-}  // namespace perseus::slam
-
 // The whole frontend on a synthetic 384×384 sequence (48×48 grid), frames per second.
-#include "perseus/geometry/so3.h"
-#include "perseus/slam/slam.h"
-#include "perseus/slam/synthetic_scene.h"
-
-namespace perseus::slam {
-namespace {
-
 void BM_SlamFrontend384(benchmark::State& state) {
   Rng rng(3);
   SyntheticScene scene(SyntheticSceneOptions(), rng);
@@ -79,6 +76,35 @@ void BM_SlamFrontend384(benchmark::State& state) {
   state.counters["keyframes"] = static_cast<double>(keyframes);
 }
 BENCHMARK(BM_SlamFrontend384)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// One edge's correspondence at the frontend's size (384×384 input, 48×48 grid, 192×192 flow):
+// prediction, warp, forward and backward DIS side by side, composition and confidence.
+void BM_EdgeCorrespondence384(benchmark::State& state) {
+  Rng rng(5);
+  SyntheticScene scene(SyntheticSceneOptions(), rng);
+  const PinholeCamera cam(384, 384, 220, 220, 191.5, 191.5);
+  const SE3 pose_i;
+  const SE3 pose_j(so3::Exp(Vec3(0.01, -0.02, 0.01)), Vec3(0.08, 0.03, 0.1));
+  cv::Mat img_i, depth_i, img_j, depth_j;
+  scene.Render(cam, pose_i, &img_i, &depth_i, &rng);
+  scene.Render(cam, pose_j, &img_j, &depth_j, &rng);
+  const GridCamera grid = GridCamera::FromInput(384, 384, 220, 220, 191.5, 191.5, 8);
+  cv::Mat depth_grid;
+  cv::resize(depth_i, depth_grid, cv::Size(grid.width, grid.height), 0, 0, cv::INTER_AREA);
+  std::vector<float> inv_depth(grid.size());
+  for (int p = 0; p < grid.size(); ++p) inv_depth[p] = 1.0f / depth_grid.at<float>(p);
+  const CorrespondenceOptions o;
+  const CorrespondenceFrame fi = MakeCorrespondenceFrame(img_i, cv::Mat(), grid, o);
+  const CorrespondenceFrame fj = MakeCorrespondenceFrame(img_j, cv::Mat(), grid, o);
+  auto estimator = CreateFlowCorrespondence(grid, o);
+  EdgeMeasurement m;
+  for (auto _ : state) {
+    m = estimator->Estimate(fi, fj, pose_i, pose_j, inv_depth.data());
+    benchmark::DoNotOptimize(m.target.data());
+  }
+  state.counters["confident"] = m.confident_fraction;
+}
+BENCHMARK(BM_EdgeCorrespondence384)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace perseus::slam
