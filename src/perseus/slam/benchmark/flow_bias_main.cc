@@ -10,7 +10,8 @@
 //
 //   perseus_slam_flow_bias DATA [GAP=10] [STEP=20] [key=value ...]
 //   keys: sigma (flow_normalization_sigma), preset (dis_preset), falloff_gamma
-//         (light_falloff_gamma, 0 = off), cell_correction (0/1)
+//         (light_falloff_gamma, 0 = off), work_stride (working pixels per grid pixel),
+//         cell_correction (0/1)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -59,7 +60,7 @@ int Run(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: %s DATA [GAP=10] [STEP=20] [sigma=S] [preset=P] "
-                 "[falloff_gamma=G] [cell_correction=0|1]\n",
+                 "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1]\n",
                  argv[0]);
     return 2;
   }
@@ -78,6 +79,8 @@ int Run(int argc, char** argv) {
       co.dis_preset = std::stoi(value);
     } else if (key == "falloff_gamma") {
       co.light_falloff_gamma = std::stod(value);
+    } else if (key == "work_stride") {
+      co.work_stride = std::stoi(value);
     } else if (key == "cell_correction") {
       co.cell_mean_correction = std::stoi(value) != 0;
     } else {
