@@ -475,9 +475,17 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     summary.frame = "robot base (mm)";
     std::vector<StampedPose> poses = trajectory.poses();
     if (options.scale_drift.enabled) {
-      summary.scale_drift = registration::FitScaleDrift(trajectory, robot, ee_from_cam,
-                                                        summary.registration, options.scale_drift);
-      summary.scale_drift_corrected = true;
+      try {
+        summary.scale_drift = registration::FitScaleDrift(
+            trajectory, robot, ee_from_cam, summary.registration, options.scale_drift);
+        summary.scale_drift_corrected = true;
+      } catch (const InputError& e) {
+        summary.warnings.push_back(fmt::format(
+            "{}; the map is placed with the one similarity, its scale drift not corrected",
+            e.what()));
+      }
+    }
+    if (summary.scale_drift_corrected) {
       for (const auto& kf : kfs) {
         keyframe_from_slam[static_cast<uint32_t>(kf.frame_index)] = summary.scale_drift.At(kf.t_ns);
       }

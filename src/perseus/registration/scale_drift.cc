@@ -14,6 +14,10 @@
 #include "perseus/util/statistics.h"
 
 namespace perseus::registration {
+namespace {
+// The share of the robot samples (overlapping the trajectory) a scale drift must explain.
+constexpr double kMinInlierShare = 0.8;
+}  // namespace
 
 bool ScaleDriftOptions::Check() const {
   return knot_spacing_s > 0 && max_change_per_knot > 0 && prior_sigma > 0 && robot_noise_mm > 0 &&
@@ -167,6 +171,15 @@ ScaleDrift FitScaleDrift(const Trajectory& slam, const Trajectory& base_from_ee,
   PERSEUS_CHECK(drift.num_inliers >= 3,
                 "registration: only {} robot samples agree with the scale drift model",
                 drift.num_inliers);
+  // A drifting scale explains every robot sample but a few glitches; where it leaves many
+  // far off, or needs a factor at or below zero, SLAM's trajectory does not follow the robot's
+  // (tracking went wrong) and a smooth factor would only bend the map.
+  const double min_knot = *std::min_element(x.data() + sigma0, x.data() + sigma0 + num_knots);
+  PERSEUS_CHECK(drift.num_inliers >= kMinInlierShare * overlap && min_knot > 0,
+                "registration: SLAM's trajectory does not follow the robot's: a smooth scale "
+                "factor fits {} of {} robot samples (at least {:.0f}% needed), its smallest "
+                "value {:.3f}",
+                drift.num_inliers, overlap, 100 * kMinInlierShare, min_knot);
   drift.rmse_before_mm = std::sqrt(before / drift.num_inliers);
   drift.rmse_after_mm = std::sqrt(after / drift.num_inliers);
   for (int k = 0; k < num_knots; ++k) {

@@ -150,5 +150,29 @@ TEST(ScaleDrift, ARobotLogOutsideTheVideoIsAClearError) {
   }
 }
 
+// SLAM that lost its way: after 22 s its steps run backwards against the robot's. No smooth
+// positive factor maps one onto the other (the best one leaves a third of the robot's samples
+// far off); the fit says so instead of placing the map with it.
+TEST(ScaleDrift, ASlamTrajectoryRunningAgainstTheRobotIsAClearError) {
+  Trajectory slam;
+  Vec3 p = TruePosition(0);
+  for (int i = 0; i < kFrames; ++i) {
+    const double t = i * kFrameNs * 1e-9;
+    if (i > 0) {
+      const Vec3 step = TruePosition(t) - TruePosition((i - 1) * kFrameNs * 1e-9);
+      p += t < 22.0 ? step : Vec3(-step);
+    }
+    slam.Append(i * kFrameNs, kSlamFromBase.TransformPose(SE3(TrueCamera(t).rotation(), p)));
+  }
+  const Trajectory robot = RobotLog(nullptr, 0);
+  const TrajectoryAlignment global = AlignTrajectoryToRobot(slam, robot, kEeFromCam);
+  try {
+    FitScaleDrift(slam, robot, kEeFromCam, global);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("does not follow the robot's"));
+  }
+}
+
 }  // namespace
 }  // namespace perseus::registration
