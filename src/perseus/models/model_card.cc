@@ -144,6 +144,8 @@ void ModelCard::Validate() const {
                   "{}: field 'input.focal_px': expected a positive number, found {}", p, focal_px);
     PERSEUS_CHECK(focal_px == 0 || task == Task::kDepth,
                   "{}: field 'input.focal_px': only depth models use it", p);
+    PERSEUS_CHECK(!mirror_average || task == Task::kDepth,
+                  "{}: field 'input.mirror_average': only depth models use it", p);
   }
   const bool seg_kind =
       output_kind == OutputKind::kLogits || output_kind == OutputKind::kProbabilities;
@@ -224,6 +226,8 @@ ModelCard ReadModelCard(const std::string& path) {
     card.resize = r.Enum<Interpolation>(in, "input.", "resize", kInterpolations, &area);
     const double no_focal = 0.0;
     card.focal_px = r.Get<double>(in, "input.", "focal_px", "a positive number", &no_focal);
+    const bool no_mirror = false;
+    card.mirror_average = r.Get<bool>(in, "input.", "mirror_average", "true or false", &no_mirror);
   }
 
   const YAML::Node out = r.Child(root, "", "output", true);

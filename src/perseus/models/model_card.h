@@ -21,6 +21,9 @@
 //                                     # size) of the rectified camera the model was trained on;
 //                                     # for a camera with another one the depth's scale comes
 //                                     # from a view resampled to it (canonical_view.h)
+//     mirror_average: false           # depth, optional: predict the frame and its left-right
+//                                     # mirror image and average the two (in inverse depth);
+//                                     # for a model trained with mirrored frames
 //   output:
 //     kind: logits                    # segmentation: logits | probabilities
 //                                     # depth: depth_mm | depth_m | inverse_depth | relative
@@ -85,6 +88,9 @@ struct ModelCard {
   // Depth models: focal length of the training camera in pixels at the input size; 0 = not
   // given (the output is taken as it is, whatever camera the frames come from).
   double focal_px = 0.0;
+  // Depth models: average the prediction of the frame with the mirrored prediction of its
+  // left-right mirror image (test-time augmentation; twice the inference time).
+  bool mirror_average = false;
 
   OutputKind output_kind = OutputKind::kLogits;
   std::vector<ModelClass> classes;  // segmentation only

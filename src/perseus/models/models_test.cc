@@ -1,4 +1,5 @@
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include <gmock/gmock.h>
@@ -12,6 +13,7 @@
 #include "perseus/models/segmenter.h"
 #include "perseus/models/test_util.h"
 #include "perseus/util/check.h"
+#include "perseus/util/testing.h"
 
 namespace perseus::models {
 namespace {
@@ -94,6 +96,48 @@ TEST_P(BothRuntimes, OutputsComeBackInTheInputGeometry) {
       LoadDepthEstimator(Fixture("tiny_depth" + GetParam() + ".yaml"))->Estimate(big);
   EXPECT_EQ(d.depth_mm.size(), big.size());
   EXPECT_EQ(cv::countNonZero(d.valid), 80 * 56);
+}
+
+// input.mirror_average: the frame's depth and the mirrored depth of its mirror image, averaged
+// in inverse depth — so the result for a mirror image is the mirror of the result.
+TEST(DepthEstimator, MirrorAverageIsTheMeanInverseDepthOfTheFrameAndItsMirror) {
+  const std::string dir = perseus::testing::TempDir();
+  {
+    std::ifstream in(Fixture("tiny_depth.onnx"), std::ios::binary);
+    std::ofstream(dir + "/tiny_depth.onnx", std::ios::binary) << in.rdbuf();
+  }
+  const std::string card = testing::WriteCardVariant(
+      dir, "tiny_depth.yaml", {{"resize: area", "resize: area\n  mirror_average: true"}});
+  ASSERT_TRUE(ReadModelCard(card).mirror_average);
+  const cv::Mat image = cv::imread(Fixture("tiny_input.png"));
+  cv::Mat mirror;
+  cv::flip(image, mirror, 1);
+  const auto plain = LoadDepthEstimator(Fixture("tiny_depth.yaml"));
+  const cv::Mat a = plain->Estimate(image).depth_mm;
+  cv::Mat b = plain->Estimate(mirror).depth_mm;
+  cv::flip(b, b, 1);
+  ASSERT_GT(testing::MaxAbsDiff(a, b), 1e-3) << "the fixture must not be mirror-symmetric";
+
+  const auto averaged = LoadDepthEstimator(card);
+  const DepthPrediction d = averaged->Estimate(image);
+  EXPECT_EQ(cv::countNonZero(d.valid), 32 * 32);
+  for (int y = 0; y < 32; ++y) {
+    for (int x = 0; x < 32; ++x) {
+      const float expected = 2.0f / (1.0f / a.at<float>(y, x) + 1.0f / b.at<float>(y, x));
+      EXPECT_NEAR(d.depth_mm.at<float>(y, x), expected, 1e-4);
+    }
+  }
+  cv::Mat of_mirror = averaged->Estimate(mirror).depth_mm;
+  cv::flip(of_mirror, of_mirror, 1);
+  EXPECT_LT(testing::MaxAbsDiff(of_mirror, d.depth_mm), 1e-4);
+}
+
+TEST(ModelCard, MirrorAverageIsForDepthModelsOnly) {
+  const std::string dir = perseus::testing::TempDir();
+  const std::string card = testing::WriteCardVariant(
+      dir, "tiny_seg.yaml", {{"resize: area", "resize: area\n  mirror_average: true"}});
+  EXPECT_THAT([&] { ReadModelCard(card); },
+              ::testing::ThrowsMessage<InputError>(HasSubstr("'input.mirror_average'")));
 }
 
 INSTANTIATE_TEST_SUITE_P(Runtimes, BothRuntimes, ::testing::Values("", "_ts"));

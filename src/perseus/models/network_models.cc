@@ -90,7 +90,28 @@ class NetworkDepthEstimator : public DepthEstimator {
   }
 
  private:
+  // The network's depth for `bgr`; with input.mirror_average, the mean (in inverse depth) of it
+  // and the mirrored depth of the mirror image, valid where both are.
   DepthPrediction Predict(const cv::Mat& bgr) {
+    DepthPrediction d = PredictOnce(bgr);
+    if (!card_.mirror_average) return d;
+    cv::Mat mirror;
+    cv::flip(bgr, mirror, 1);
+    DepthPrediction m = PredictOnce(mirror);
+    cv::flip(m.depth_mm, m.depth_mm, 1);
+    cv::flip(m.valid, m.valid, 1);
+    d.num_nonfinite += m.num_nonfinite;
+    d.num_out_of_range += m.num_out_of_range;
+    d.valid &= m.valid;
+    for (int y = 0; y < bgr.rows; ++y) {
+      float* z = d.depth_mm.ptr<float>(y);
+      const float* zm = m.depth_mm.ptr<float>(y);
+      const uchar* ok = d.valid.ptr<uchar>(y);
+      for (int x = 0; x < bgr.cols; ++x) z[x] = ok[x] ? 2.0f / (1.0f / z[x] + 1.0f / zm[x]) : 0.0f;
+    }
+    return d;
+  }
+  DepthPrediction PredictOnce(const cv::Mat& bgr) {
     const cv::Mat out = net_->Forward(MakeInputBlob(bgr, card_));
     return DepthFromOutput(Plane(out, 0), card_, bgr.size());
   }
