@@ -63,7 +63,7 @@ TEST(Dataset, WritesEveryGroundTruthFile) {
       std::stringstream ls(line);
       for (std::string c; std::getline(ls, c, ',');) v.push_back(std::stod(c));
       ASSERT_EQ(v.size(), 8u) << line;
-      for (const Vec3 mark : {Vec3(v[1], v[2], v[3]), Vec3(v[4], v[5], v[6])}) {
+      for (const Vec3& mark : {Vec3(v[1], v[2], v[3]), Vec3(v[4], v[5], v[6])}) {
         double closest = 1e9;
         for (const StampedPose& p : gt.poses())
           closest = std::min(closest, (p.pose.translation() - mark).norm());

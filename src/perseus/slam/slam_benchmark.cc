@@ -67,7 +67,7 @@ void BM_SlamFrontend384(benchmark::State& state) {
     o.global_ba = false;
     o.refine_non_keyframes = false;
     Slam slam(cam, o);
-    for (int k = 0; k < frames; ++k) slam.Track({images[k], {}, {}, int64_t(k) * 33333333});
+    for (int k = 0; k < frames; ++k) slam.Track({images[k], {}, {}, int64_t(k) * 33333333, {}});
     slam.Finish();
     timing = slam.timing();
     keyframes = slam.keyframes().size();

@@ -336,8 +336,9 @@ TEST(Slam, ThreadsDoNotChangeTheResult) {
   for (size_t k = 0; k < s.images.size(); ++k) b.Track({s.images[k], {}, {}, s.t_ns[k], {}});
   a.Finish();
   b.Finish();
-  const auto& pa = a.trajectory().poses();
-  const auto& pb = b.trajectory().poses();
+  const Trajectory ta = a.trajectory(), tb = b.trajectory();  // by value: keep them alive
+  const auto& pa = ta.poses();
+  const auto& pb = tb.poses();
   ASSERT_EQ(pa.size(), pb.size());
   ASSERT_EQ(pa.size(), s.images.size());
   for (size_t k = 0; k < pa.size(); ++k) {
