@@ -119,7 +119,9 @@ TEST(SegmentedMap, TargetCloudsKeepAMarginInsideTheLabelBorder) {
     if (b.all.labels[i] == 1) closest = std::min(closest, 2.0 - std::hypot(p.x() - 1.0, p.y()));
     if (b.all.labels[i] == 2)
       closest = std::min(closest, 1.0 - std::hypot(p.x() + 2.0, p.y() - 1.0));
-    if (b.all.labels[i] != 0) EXPECT_EQ(b.all.labels[i], a.all.labels[i]);
+    if (b.all.labels[i] != 0) {
+      EXPECT_EQ(b.all.labels[i], a.all.labels[i]);
+    }
   }
   EXPECT_GT(closest, 0.15);
   SegmentedMapOptions bad;
