@@ -1,5 +1,4 @@
 #include <cmath>
-#include <fstream>
 #include <limits>
 
 #include <gmock/gmock.h>
@@ -102,10 +101,7 @@ TEST_P(BothRuntimes, OutputsComeBackInTheInputGeometry) {
 // in inverse depth — so the result for a mirror image is the mirror of the result.
 TEST(DepthEstimator, MirrorAverageIsTheMeanInverseDepthOfTheFrameAndItsMirror) {
   const std::string dir = perseus::testing::TempDir();
-  {
-    std::ifstream in(Fixture("tiny_depth.onnx"), std::ios::binary);
-    std::ofstream(dir + "/tiny_depth.onnx", std::ios::binary) << in.rdbuf();
-  }
+  testing::CopyFixture("tiny_depth.onnx", dir);
   const std::string card = testing::WriteCardVariant(
       dir, "tiny_depth.yaml", {{"resize: area", "resize: area\n  mirror_average: true"}});
   ASSERT_TRUE(ReadModelCard(card).mirror_average);

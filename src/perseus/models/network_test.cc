@@ -13,6 +13,7 @@
 namespace perseus::models {
 namespace {
 
+using testing::CopyFixture;
 using testing::Fixture;
 using ::testing::HasSubstr;
 using testing::MaxAbsDiff;
@@ -26,12 +27,6 @@ std::string LoadError(const std::string& card_path) {
     return e.what();
   }
   return "(no error)";
-}
-
-// Copies the model file beside a card variant, so edits to the card do not touch the fixture.
-void CopyFixture(const std::string& name, const std::string& dir) {
-  std::ifstream in(Fixture(name), std::ios::binary);
-  std::ofstream(dir + "/" + name, std::ios::binary) << in.rdbuf();
 }
 
 TEST(NetworkOptions, DefaultsAreValid) { EXPECT_TRUE(NetworkOptions().Check()); }

@@ -16,6 +16,13 @@ inline std::string Fixture(const std::string& name) {
   return perseus::testing::SourceDir() + "/src/perseus/models/testdata/" + name;
 }
 
+// Copies a fixture (a model file) into `dir`, beside a card variant written there, so edits to
+// the card do not touch the fixture.
+inline void CopyFixture(const std::string& name, const std::string& dir) {
+  std::ifstream in(Fixture(name), std::ios::binary);
+  std::ofstream(dir + "/" + name, std::ios::binary) << in.rdbuf();
+}
+
 // Reads a little-endian float32 C-order .npy file (what numpy.save writes) into an N-D CV_32F.
 inline cv::Mat ReadNpy(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
