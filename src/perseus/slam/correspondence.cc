@@ -335,7 +335,8 @@ bool CorrespondenceOptions::Check() const {
   return work_stride >= 1 && dis_preset >= 0 && dis_preset <= 2 && fb_threshold_px > 0 &&
          light_falloff_gamma >= 0 && light_falloff_blur >= 0 && photometric_sigma > 0 &&
          local_mean_window >= 3 && local_mean_window % 2 == 1 && specular_threshold > 0 &&
-         border_px >= 0 && gradient_floor > 0;
+         border_px >= 0 && gradient_floor > 0 && dark_level >= 0 && dark_level <= 255 &&
+         dark_radius >= 0;
 }
 
 CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat& valid,
@@ -398,12 +399,21 @@ PhotometricImage MakePhotometricImage(const CorrespondenceFrame& frame, const Gr
   img.value.assign(frame.local.ptr<float>(), frame.local.ptr<float>() + n);
   img.grad_x.assign(gx.ptr<float>(), gx.ptr<float>() + n);
   img.grad_y.assign(gy.ptr<float>(), gy.ptr<float>() + n);
+  // Each pixel's darkest neighbour within dark_radius (only when the dark test is on).
+  cv::Mat darkest;
+  if (options.dark_level > 0) {
+    const int r = options.dark_radius;
+    cv::Mat gray = frame.gray.clone();
+    if (!frame.valid.empty()) gray.setTo(255, frame.valid == 0);  // the black surround is not dark
+    cv::erode(gray, darkest, cv::getStructuringElement(cv::MORPH_RECT, {2 * r + 1, 2 * r + 1}));
+  }
   const int margin = 2;
   for (int y = margin; y < wc.height - margin; y += step)
     for (int x = margin; x < wc.width - margin; x += step) {
       const int k = y * wc.width + x;
       if (!frame.valid.empty() && frame.valid.at<uchar>(y, x) == 0) continue;
       if (frame.gray.at<uchar>(y, x) >= options.specular_threshold) continue;
+      if (!darkest.empty() && darkest.at<uchar>(y, x) < options.dark_level) continue;
       const double g2 = img.grad_x[k] * img.grad_x[k] + img.grad_y[k] * img.grad_y[k];
       if (g2 < min_gradient2) continue;
       img.pixels.push_back({static_cast<float>(x), static_cast<float>(y), img.value[k],

@@ -82,6 +82,13 @@ struct CorrespondenceOptions {
   int local_mean_window = 9;
   // Pixels at or above this gray level in either frame are specular highlights.
   int specular_threshold = 250;
+  // The photometric term skips pixels with a pixel darker than this gray level within
+  // dark_radius working pixels (0 = off; pixels outside the valid mask do not count): the edge
+  // of the unlit far lumen is where the light fades below the sensor's floor, a brightness edge
+  // that moves with the camera rather than with the tissue. SlamOptions::photometric_dark_level_rgb
+  // sets it for RGB mode (slam/README.md, sixteenth session).
+  int dark_level = 0;
+  int dark_radius = 2;
   // Targets closer than this to j's border (working pixels) get no confidence.
   double border_px = 1.0;
   // Per-axis gradient weight g / (g + gradient_floor), g = mean squared gradient of i's cell

@@ -343,6 +343,48 @@ TEST(PhotometricTerm, AlignsAPerturbedPoseWithExactDepth) {
   EXPECT_LT(e1, 0.2 * e0);
 }
 
+// The edge of an unlit (black) region is a brightness edge of the light, not of the tissue: with
+// dark_level the photometric term takes no pixel within dark_radius of a dark pixel, while the
+// black surround outside the valid mask does not count as dark.
+TEST(PhotometricTerm, SkipsPixelsBesideTheUnlitLumen) {
+  Rng rng = testing::TestRng();
+  Pair p = MakePair(rng, SE3());
+  cv::circle(p.img0, cv::Point(110, 100), 30, cv::Scalar(0, 0, 0), cv::FILLED);  // the far lumen
+  cv::Mat valid(p.img0.size(), CV_8U, cv::Scalar(255));
+  valid.colRange(0, 20).setTo(0);
+  p.img0.colRange(0, 20).setTo(cv::Scalar(0, 0, 0));  // the black surround of the aperture
+  CorrespondenceOptions off, on;
+  on.dark_level = 8;
+  on.dark_radius = 2;
+  EXPECT_TRUE(on.Check());
+  const CorrespondenceFrame f = MakeCorrespondenceFrame(p.img0, valid, p.grid, off);
+  auto near = [&](const PhotometricImage& img, bool dark) {
+    int n = 0;
+    for (const auto& px : img.pixels) {
+      bool hit = false;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int x = static_cast<int>(px.x) + dx, y = static_cast<int>(px.y) + dy;
+          if (x < 0 || y < 0 || x >= f.gray.cols || y >= f.gray.rows) continue;
+          const bool inside = f.valid.at<uchar>(y, x) != 0;
+          if (dark ? inside && f.gray.at<uchar>(y, x) < 8 : !inside) hit = true;
+        }
+      n += hit;
+    }
+    return n;
+  };
+  const PhotometricImage a = MakePhotometricImage(f, p.grid, off);
+  const PhotometricImage b = MakePhotometricImage(f, p.grid, on);
+  EXPECT_GT(near(a, true), 20);  // the lumen's rim has the strongest gradients of the image
+  EXPECT_EQ(near(b, true), 0);
+  EXPECT_GT(near(a, false), 0);
+  EXPECT_EQ(near(b, false), near(a, false));
+  EXPECT_LT(b.pixels.size(), a.pixels.size());
+  CorrespondenceOptions bad;
+  bad.dark_level = 256;
+  EXPECT_FALSE(bad.Check());
+}
+
 // Cells near the rim of j's valid region (forward motion carries their pixels out of it): the
 // black surround of the flow images was an edge the flow followed, and the mean of a cell's kept
 // pixels' targets lies on their side of the cell; both put the targets near the rim inwards,
