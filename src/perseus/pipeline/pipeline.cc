@@ -704,6 +704,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
            {"photometric_weight", field(&o->slam.photometric_weight)},
            {"photometric_in_frontend", field(&o->slam.photometric_in_frontend)},
+           {"photometric_in_frontend_rgb", field(&o->slam.photometric_in_frontend_rgb)},
+           {"photometric_dark_level_rgb", field(&o->slam.photometric_dark_level_rgb)},
            {"proximity_distance", field(&o->slam.proximity_distance)},
            {"max_new_edge_pairs", field(&o->slam.max_new_edge_pairs)},
            {"updates_per_keyframe", field(&o->slam.updates_per_keyframe)},
@@ -717,7 +719,9 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"frontend_threads", field(&o->slam.frontend_threads)},
            {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
            {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},
-           {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)}});
+           {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)},
+           {"dark_level", field(&o->slam.correspondence.dark_level)},
+           {"dark_radius", field(&o->slam.correspondence.dark_radius)}});
   section("map", {{"output_stride", field(&o->map.output_stride)},
                   {"min_agreeing_views", field(&o->map.min_agreeing_views)},
                   {"num_neighbours", field(&o->map.num_neighbours)},

@@ -305,6 +305,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "run: {mode: rgbd, threaded: true}\n"
       "preprocess: {size: 256}\n"
       "slam: {window: 30, photometric_weight: 0.01, photometric_in_frontend: false,\n"
+      "       photometric_in_frontend_rgb: true,\n"
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
       "       finish_threads: 1, frontend_threads: 1}\n"
@@ -320,6 +321,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.window, 30);
   EXPECT_DOUBLE_EQ(o.slam.photometric_weight, 0.01);
   EXPECT_FALSE(o.slam.photometric_in_frontend);
+  EXPECT_TRUE(o.slam.photometric_in_frontend_rgb);
   EXPECT_DOUBLE_EQ(o.slam.backend_proximity_distance, 40.0);
   EXPECT_EQ(o.slam.backend_edges_per_keyframe, 12);
   EXPECT_EQ(o.slam.backend_rounds, 5);

@@ -73,7 +73,8 @@ bool SlamOptions::Check() const {
          frontend_ba.Check() && backend_ba.Check() && prior_weight >= 0 &&
          prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && prior_fusion_neighbours >= 0 &&
          queue_capacity > 0 && max_lost_before_restart >= 1 && finish_threads >= 1 &&
-         frontend_threads >= 1 && backend_light_falloff_gamma >= 0;
+         frontend_threads >= 1 && backend_light_falloff_gamma >= 0 &&
+         photometric_dark_level_rgb >= 0 && photometric_dark_level_rgb <= 255;
 }
 
 class Slam::Impl {
@@ -339,13 +340,16 @@ class Slam::Impl {
     kf->image = frame.image.clone();
     kf->valid = frame.valid.empty() ? cv::Mat() : frame.valid.clone();
     kf->corr = std::move(corr);
-    if (opt_.photometric_weight > 0)
-      kf->photo = MakePhotometricImage(kf->corr, grid_, opt_.correspondence,
-                                       opt_.photometric_min_gradient2, opt_.photometric_step);
     kf->world_from_cam = pose;
     const int n = grid_.size();
     const cv::Mat depth_mm =
         frame.depth_mm.empty() && frame.depth_source ? frame.depth_source() : frame.depth_mm;
+    if (opt_.photometric_weight > 0) {
+      CorrespondenceOptions photo = opt_.correspondence;
+      if (depth_mm.empty()) photo.dark_level = opt_.photometric_dark_level_rgb;
+      kf->photo = MakePhotometricImage(kf->corr, grid_, photo, opt_.photometric_min_gradient2,
+                                       opt_.photometric_step);
+    }
     if (!depth_mm.empty()) {
       PERSEUS_CHECK(depth_mm.type() == CV_32F && depth_mm.size() == frame.image.size(),
                     "slam: depth prior must be CV_32F of the image size");
@@ -636,7 +640,11 @@ class Slam::Impl {
       }
       kfs.push_back(b);
     }
-    const bool photo = opt_.photometric_weight > 0 && (backend || opt_.photometric_in_frontend);
+    bool with_priors = false;  // RGB-D
+    for (int k = lo; k < hi; ++k) with_priors |= !seg[k]->prior.empty();
+    const bool in_frontend =
+        with_priors ? opt_.photometric_in_frontend : opt_.photometric_in_frontend_rgb;
+    const bool photo = opt_.photometric_weight > 0 && (backend || in_frontend);
     std::vector<BAEdge> edges;
     for (const Edge* e : active) {
       if (!e->measured) continue;

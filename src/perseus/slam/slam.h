@@ -109,7 +109,23 @@ struct SlamOptions {
   double photometric_weight = 0.03;
   double photometric_min_gradient2 = 4.0;
   int photometric_step = 2;
+  // The term in the frontend's BA too, or only in the global BA: with depth priors (RGB-D) and
+  // without (RGB). In RGB mode a new keyframe's depth is still rough in the frontend, and this
+  // module's benchmark (slam/README.md, sixteenth session) gains on every sequence without it
+  // there (RGB ATE 1.75/1.04/0.96/2.95/3.84 → 1.40/1.00/0.87/2.40/3.80% of the path, cao1/2/3,
+  // bph1/2), and the frontend runs at the flow-only rate. In RGB-D mode with the learned depth
+  // model, `perseus bench`'s maps are better with it (without: Hausdorff on bph-2 4.8 → 7.6 mm,
+  // coverage on bph-1 49.6 → 48.4%), though with the benchmark's corrupted true depth the
+  // trajectory is better without (bph2 Sim3 ATE 0.688 → 0.396 mm).
   bool photometric_in_frontend = true;
+  bool photometric_in_frontend_rgb = false;
+  // CorrespondenceOptions::dark_level for the photometric images of keyframes without a depth
+  // prior (RGB); those with one take correspondence.dark_level (0, off). This module's benchmark,
+  // RGB, the term in the global BA only, 0 → 8: 1.40/1.00/0.87/2.40/3.80 →
+  // 1.39/0.98/0.85/2.12/3.86% of the path. In RGB-D mode 8 lowers the Sim3 ATE of that benchmark
+  // on all five sequences (the term in the global BA only; bph2 0.396 → 0.266 mm), but with the
+  // term in the frontend too it broke bph-1's map in `perseus bench` (Chamfer 0.19 → 0.69 mm).
+  int photometric_dark_level_rgb = 8;
 
   // RGB-D: weight of the depth prior inside BA (α at normalised scale).
   double prior_weight = 0.05;

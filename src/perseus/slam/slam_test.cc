@@ -325,6 +325,35 @@ TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
 
 // The frontend's edge measurements, the global BA's correspondences and the non-keyframe
 // refinement run on several threads; the result is the same as on one.
+// Without depth priors (RGB) the frontend leaves the photometric term to the global BA
+// (photometric_in_frontend_rgb), with them (RGB-D) it uses it (photometric_in_frontend): the
+// frontend's keyframe poses then equal, or differ from, those of a run without the term.
+TEST(Slam, ThePhotometricTermInTheFrontendFollowsTheMode) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(30, rng);
+  auto keyframe_poses = [&](SlamOptions o, bool rgbd) {
+    o.global_ba = false;
+    Slam slam(s.camera, o);
+    for (size_t k = 0; k < s.images.size(); ++k)
+      slam.Track({s.images[k], rgbd ? cv::Mat(s.depths[k] * 10.0) : cv::Mat(), {}, s.t_ns[k], {}});
+    slam.Finish();
+    std::vector<Vec3> out;
+    for (const KeyframeResult& kf : slam.keyframes())
+      out.push_back(kf.world_from_cam.translation());
+    return out;
+  };
+  SlamOptions flow_only = TestOptions(), rgb_in_frontend = TestOptions();
+  flow_only.photometric_weight = 0;
+  rgb_in_frontend.photometric_in_frontend_rgb = true;
+  ASSERT_FALSE(TestOptions().photometric_in_frontend_rgb);
+  ASSERT_TRUE(TestOptions().photometric_in_frontend);
+  EXPECT_EQ(keyframe_poses(TestOptions(), false), keyframe_poses(flow_only, false));
+  EXPECT_NE(keyframe_poses(rgb_in_frontend, false), keyframe_poses(flow_only, false));
+  const auto rgbd = keyframe_poses(TestOptions(), true);
+  EXPECT_NE(rgbd, keyframe_poses(flow_only, true));
+  EXPECT_EQ(rgbd, keyframe_poses(rgb_in_frontend, true));
+}
+
 TEST(Slam, ThreadsDoNotChangeTheResult) {
   Rng rng = testing::TestRng();
   const Sequence s = MakeSequence(30, rng);
