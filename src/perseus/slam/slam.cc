@@ -641,7 +641,7 @@ class Slam::Impl {
       kfs.push_back(b);
     }
     bool with_priors = false;  // RGB-D
-    for (int k = lo; k < hi; ++k) with_priors |= !seg[k]->prior.empty();
+    for (int k = lo; k < hi; ++k) with_priors |= prior[k - plo] != nullptr;
     const bool in_frontend =
         with_priors ? opt_.photometric_in_frontend : opt_.photometric_in_frontend_rgb;
     const bool photo = opt_.photometric_weight > 0 && (backend || in_frontend);

@@ -323,8 +323,6 @@ TEST(Slam, DepthSourceRunsOnlyOnKeyframesAndGivesTheSameMap) {
   }
 }
 
-// The frontend's edge measurements, the global BA's correspondences and the non-keyframe
-// refinement run on several threads; the result is the same as on one.
 // Without depth priors (RGB) the frontend leaves the photometric term to the global BA
 // (photometric_in_frontend_rgb), with them (RGB-D) it uses it (photometric_in_frontend): the
 // frontend's keyframe poses then equal, or differ from, those of a run without the term.
@@ -354,6 +352,8 @@ TEST(Slam, ThePhotometricTermInTheFrontendFollowsTheMode) {
   EXPECT_EQ(rgbd, keyframe_poses(rgb_in_frontend, true));
 }
 
+// The frontend's edge measurements, the global BA's correspondences and the non-keyframe
+// refinement run on several threads; the result is the same as on one.
 TEST(Slam, ThreadsDoNotChangeTheResult) {
   Rng rng = testing::TestRng();
   const Sequence s = MakeSequence(30, rng);
