@@ -74,13 +74,24 @@ bool SlamOptions::Check() const {
          prior_scale_freedom >= 0 && prior_scale_freedom <= 1 && prior_fusion_neighbours >= 0 &&
          queue_capacity > 0 && max_lost_before_restart >= 1 && finish_threads >= 1 &&
          frontend_threads >= 1 && backend_light_falloff_gamma >= 0 &&
-         photometric_dark_level_rgb >= 0 && photometric_dark_level_rgb <= 255;
+         photometric_dark_level_rgb >= 0 && photometric_dark_level_rgb <= 255 &&
+         measured_prior.Check();
+}
+
+SlamOptions SlamOptions::ForPriorKind() const {
+  SlamOptions o = *this;
+  if (prior_kind == DepthPriorKind::kMeasured) {
+    o.photometric_in_frontend = measured_prior.photometric_in_frontend;
+    o.correspondence.dark_level = measured_prior.dark_level;
+    o.prior_scale_freedom = measured_prior.prior_scale_freedom;
+  }
+  return o;
 }
 
 class Slam::Impl {
  public:
   Impl(const PinholeCamera& camera, const SlamOptions& options)
-      : opt_(options),
+      : opt_(options.ForPriorKind()),
         input_w_(camera.width()),
         input_h_(camera.height()),
         grid_(GridCamera::FromInput(camera.width(), camera.height(), camera.fx(), camera.fy(),

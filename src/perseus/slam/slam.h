@@ -26,6 +26,34 @@
 
 namespace perseus::slam {
 
+// What an RGB-D run's depth prior is. A learned model's prediction (kModel) has its scale flicker
+// by a few percent from frame to frame and its shape off where the image misleads it; a
+// measurement (kMeasured: a depth sensor, stereo, the simulator's ground truth with noise added)
+// has noise around the right shape and one scale. They want different treatment in BA
+// (SlamOptions::measured_prior).
+enum class DepthPriorKind { kModel, kMeasured };
+
+// The SlamOptions a measured depth prior runs with in place of the model's (see each field of
+// SlamOptions). On this module's benchmark (slam/README.md, "Seventeenth session"), the model's
+// settings → these, SE3 ATE with the prior corrupted (5% smooth noise, 3% scale error):
+// 0.463/0.501/0.416/0.262/0.711 → 0.394/0.437/0.379/0.257/0.450 mm (cao1/2/3, bph1/2); with the
+// exact ground truth 0.121/0.140/0.109/0.219/0.658 → 0.139/0.109/0.100/0.176/0.253 mm; and the
+// frontend at the flow-only rate. With the learned depth model, `perseus bench`'s maps need the
+// photometric term in the frontend (SlamOptions::photometric_in_frontend).
+struct MeasuredPriorOptions {
+  // The prior's shape is right: the photometric term, biased by the light that moves with the
+  // camera, only in the global BA, and not beside the unlit lumen
+  // (CorrespondenceOptions::dark_level).
+  bool photometric_in_frontend = false;
+  int dark_level = 8;
+  // One scale for the whole run: no per-keyframe rescaling.
+  double prior_scale_freedom = 0.0;
+  bool Check() const {
+    return dark_level >= 0 && dark_level <= 255 && prior_scale_freedom >= 0 &&
+           prior_scale_freedom <= 1;
+  }
+};
+
 struct SlamOptions {
   // Grid stride: input pixels per depth-grid pixel (8: 48×48 for 384×384 input).
   int stride = 8;
@@ -116,7 +144,8 @@ struct SlamOptions {
   // bph1/2), and the frontend runs at the flow-only rate. In RGB-D mode with the learned depth
   // model, `perseus bench`'s maps are better with it (without: Hausdorff on bph-2 4.8 → 7.6 mm,
   // coverage on bph-1 49.6 → 48.4%), though with the benchmark's corrupted true depth the
-  // trajectory is better without (bph2 Sim3 ATE 0.688 → 0.396 mm).
+  // trajectory is better without (bph2 Sim3 ATE 0.688 → 0.396 mm): a measured prior runs
+  // without (MeasuredPriorOptions).
   bool photometric_in_frontend = true;
   bool photometric_in_frontend_rgb = false;
   // CorrespondenceOptions::dark_level for the photometric images of keyframes without a depth
@@ -144,7 +173,8 @@ struct SlamOptions {
   // prior (block-coordinate descent on the prior term plus a Gaussian penalty on c_k). With the
   // demo depth model on `perseus bench`'s six RGB-D runs 0.5 against 0: trajectory ATE equal or
   // lower on all six (cao-1 0.214 → 0.184 mm, bph-sub 0.869 → 0.810), registration RMSE lower on
-  // four; 0.3 and 0.8 were each worse somewhere. For a depth sensor's prior set it to 0.
+  // four; 0.3 and 0.8 were each worse somewhere. A measured prior runs with 0
+  // (MeasuredPriorOptions).
   double prior_scale_freedom = 0.5;
   // RGB-D: before each BA of the global BA, fuse each keyframe's prior with the priors of up to
   // this many keyframes before and after it, transferred through the current geometry (0 = off):
@@ -155,6 +185,10 @@ struct SlamOptions {
   // 4–11 ms per frame on `perseus bench` (25-keyframe window) for no better depth.
   int prior_fusion_neighbours = 3;
   bool prior_fusion_in_frontend = false;
+  // RGB-D: what the prior is; a measured one runs with `measured_prior`'s settings in place of
+  // photometric_in_frontend, correspondence.dark_level and prior_scale_freedom.
+  DepthPriorKind prior_kind = DepthPriorKind::kModel;
+  MeasuredPriorOptions measured_prior;
 
   bool threaded = false;
   size_t queue_capacity = 8;
@@ -166,6 +200,8 @@ struct SlamOptions {
     return o;
   }
   bool Check() const;
+  // These options with prior_kind's settings in place (what Slam runs with).
+  SlamOptions ForPriorKind() const;
 };
 
 // Slam::RefineWithPositions: the global BA once more, with every keyframe's camera position held

@@ -352,6 +352,50 @@ TEST(Slam, ThePhotometricTermInTheFrontendFollowsTheMode) {
   EXPECT_EQ(rgbd, keyframe_poses(rgb_in_frontend, true));
 }
 
+// A measured depth prior runs with MeasuredPriorOptions in place of the model's settings: the
+// same keyframes as a model prior with those three options set by hand, other ones than a
+// model prior with its own.
+TEST(Slam, AMeasuredPriorRunsWithItsOwnSettings) {
+  SlamOptions measured = TestOptions();
+  measured.prior_kind = DepthPriorKind::kMeasured;
+  measured.measured_prior.photometric_in_frontend = false;
+  measured.measured_prior.dark_level = 20;
+  measured.measured_prior.prior_scale_freedom = 0.0;
+  ASSERT_TRUE(measured.photometric_in_frontend);
+  ASSERT_GT(measured.prior_scale_freedom, 0.0);
+  const SlamOptions resolved = measured.ForPriorKind();
+  EXPECT_FALSE(resolved.photometric_in_frontend);
+  EXPECT_EQ(resolved.correspondence.dark_level, 20);
+  EXPECT_EQ(resolved.prior_scale_freedom, 0.0);
+  const SlamOptions model = TestOptions().ForPriorKind();  // unchanged
+  EXPECT_TRUE(model.photometric_in_frontend);
+  EXPECT_EQ(model.correspondence.dark_level, TestOptions().correspondence.dark_level);
+  EXPECT_EQ(model.prior_scale_freedom, TestOptions().prior_scale_freedom);
+  measured.measured_prior.dark_level = 300;
+  EXPECT_FALSE(measured.Check());
+  measured.measured_prior.dark_level = 20;
+
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(30, rng);
+  auto keyframe_poses = [&](const SlamOptions& o) {
+    Slam slam(s.camera, o);
+    for (size_t k = 0; k < s.images.size(); ++k)
+      slam.Track({s.images[k], cv::Mat(s.depths[k] * 10.0 * 1.03), {}, s.t_ns[k], {}});
+    slam.Finish();
+    std::vector<Vec3> out;
+    for (const KeyframeResult& kf : slam.keyframes())
+      out.push_back(kf.world_from_cam.translation());
+    return out;
+  };
+  SlamOptions by_hand = TestOptions();
+  by_hand.photometric_in_frontend = false;
+  by_hand.correspondence.dark_level = 20;
+  by_hand.prior_scale_freedom = 0.0;
+  const auto poses = keyframe_poses(measured);
+  EXPECT_EQ(poses, keyframe_poses(by_hand));
+  EXPECT_NE(poses, keyframe_poses(TestOptions()));
+}
+
 // The frontend's edge measurements, the global BA's correspondences and the non-keyframe
 // refinement run on several threads; the result is the same as on one.
 TEST(Slam, ThreadsDoNotChangeTheResult) {
