@@ -17,6 +17,7 @@ struct RunArgs {
   std::string mode = "rgb";
   std::string config;
   std::string circle;
+  std::string depth_kind;
   int size = 0;
   int window = 0;
   double photometric = -1;
@@ -36,6 +37,7 @@ void Run(RunArgs a) {
   if (o.mode == pipeline::SlamMode::kRgb && !o.depth.empty() && !mode_given) {
     o.mode = pipeline::SlamMode::kRgbd;
   }
+  if (!a.depth_kind.empty()) o.depth_kind = pipeline::ParseDepthKind(a.depth_kind, "--depth-kind");
   if (a.size > 0) o.preprocess.output_width = o.preprocess.output_height = a.size;
   if (a.window > 0) o.slam.window = a.window;
   if (a.photometric >= 0) o.slam.photometric_weight = a.photometric;
@@ -68,6 +70,9 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--depth", o.depth,
                   "Depth prior: a model card (.yaml) or a folder of depth maps in mm (raw "
                   "geometry); implies --mode rgbd");
+  cmd->add_option("--depth-kind", a->depth_kind,
+                  "What the depth prior is: model (a learned model's prediction; the default for a "
+                  "model card) or measured (a depth sensor, stereo; the default for a folder)");
   cmd->add_option("--depth-scale", o.depth_png_scale_mm, "mm per unit of 16-bit depth PNGs")
       ->capture_default_str();
   cmd->add_option("--mode", a->mode, "rgb (monocular) or rgbd (with the depth prior)");

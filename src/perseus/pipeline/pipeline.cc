@@ -261,6 +261,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
 
   slam::SlamOptions slam_options = options.slam;
   slam_options.threaded = false;  // the pipeline provides the threads
+  if (depth) {
+    slam_options.prior_kind =
+        options.depth_kind.value_or(IsModelCard(options.depth) ? slam::DepthPriorKind::kModel
+                                                               : slam::DepthPriorKind::kMeasured);
+    summary.depth_kind =
+        slam_options.prior_kind == slam::DepthPriorKind::kModel ? "model" : "measured";
+    PERSEUS_LOG_INFO("depth prior: {} ({})", options.depth, summary.depth_kind);
+  }
   slam::Slam slam(pre.output_camera(), slam_options);
 
   std::vector<std::string> timing_rows;
@@ -599,6 +607,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
              {"segmentation", summary.ms_segmentation},
              {"mapping", summary.ms_mapping}};
   j["mode"] = FrameDescription(options);
+  if (!summary.depth_kind.empty()) j["depth_kind"] = summary.depth_kind;
   j["frame"] = summary.frame;
   j["metric"] = summary.metric;
   j["classes"] = summary.class_names;
@@ -627,6 +636,12 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
   return summary;
+}
+
+slam::DepthPriorKind ParseDepthKind(const std::string& text, const std::string& what) {
+  if (text == "model") return slam::DepthPriorKind::kModel;
+  PERSEUS_CHECK(text == "measured", "{}: expected model or measured, found '{}'", what, text);
+  return slam::DepthPriorKind::kMeasured;
 }
 
 void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
@@ -680,6 +695,10 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                                    path);
                      o->mode = m == "rgb" ? SlamMode::kRgb : SlamMode::kRgbd;
                    }},
+                  {"depth_kind",
+                   [&](const YAML::Node& n) {
+                     o->depth_kind = ParseDepthKind(n.as<std::string>(), path + ": run.depth_kind");
+                   }},
                   {"threaded", field(&o->threaded)},
                   {"every", field(&o->source.every)},
                   {"max_frames", field(&o->source.max_frames)},
@@ -690,6 +709,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
                           }},
                          {"balance", field(&o->preprocess.balance)},
                          {"crop_margin", field(&o->preprocess.crop_margin)}});
+  slam::MeasuredPriorOptions& mp = o->slam.measured_prior;
   section("slam",
           {{"stride", field(&o->slam.stride)},
            {"window", field(&o->slam.window)},
@@ -700,6 +720,9 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
            {"prior_fusion_neighbours", field(&o->slam.prior_fusion_neighbours)},
            {"prior_fusion_in_frontend", field(&o->slam.prior_fusion_in_frontend)},
+           {"measured_photometric_in_frontend", field(&mp.photometric_in_frontend)},
+           {"measured_dark_level", field(&mp.dark_level)},
+           {"measured_prior_scale_freedom", field(&mp.prior_scale_freedom)},
            {"keyframe_confidence", field(&o->slam.keyframe_confidence)},
            {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
            {"photometric_weight", field(&o->slam.photometric_weight)},
@@ -758,6 +781,7 @@ std::string FormatRunSummary(const RunSummary& s) {
   };
   t += fmt::format("| {:<36} | {:>22} |\n|{:-<38}|{:->24}|\n", "run summary", "", "", "");
   row("frames (lost)", fmt::format("{} ({})", s.frames, s.frames_lost));
+  if (!s.depth_kind.empty()) row("depth prior", s.depth_kind);
   row("keyframes", fmt::format("{}", s.keyframes));
   row("points / target points", fmt::format("{} / {}", s.points, s.target_points));
   row("map frame", s.frame);

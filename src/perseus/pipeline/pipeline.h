@@ -33,6 +33,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,10 @@ struct PipelineOptions {
   // with depth_png_scale_mm) in the raw frames' geometry, matched by frame index.
   std::string depth;
   double depth_png_scale_mm = 0.01;
+  // What the depth prior is (slam::DepthPriorKind); unset: a model card's output is a model's,
+  // a folder of depth maps a measurement (a depth sensor, stereo, a simulator's ground truth).
+  // Give kModel for a folder of precomputed model predictions.
+  std::optional<slam::DepthPriorKind> depth_kind;
   SlamMode mode = SlamMode::kRgb;
   // Robot registration: both or neither.
   std::string robot_log;
@@ -124,6 +129,8 @@ struct PipelineOptions {
 
 struct RunSummary {
   std::string out_dir;
+  // "model" or "measured" (PipelineOptions::depth_kind as resolved); empty in RGB mode.
+  std::string depth_kind;
   int frames = 0;
   int frames_lost = 0;
   int keyframes = 0;
@@ -168,6 +175,10 @@ RunSummary RunPipeline(const PipelineOptions& options);
 // `slam: {window: 25, motion_threshold: 2.4}`, `map: {output_stride: 2}`,
 // `preprocess: {size: 384, balance: 0}`). Unknown keys are errors naming the file and key.
 void ApplyRunConfig(const std::string& path, PipelineOptions* options);
+
+// "model" or "measured" (PipelineOptions::depth_kind); anything else is an error naming `what`
+// (the option or the file and key it came from).
+slam::DepthPriorKind ParseDepthKind(const std::string& text, const std::string& what);
 
 // The table printed at the end of `perseus run`.
 std::string FormatRunSummary(const RunSummary& summary);

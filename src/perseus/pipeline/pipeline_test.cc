@@ -151,9 +151,19 @@ TEST_F(PipelineTest, KeyframeDepthErrorSeparatesShapeFromThePriorsScale) {
   o.robot_log.clear();
   o.handeye.clear();
   const RunSummary s = RunPipeline(o);
+  EXPECT_EQ(s.depth_kind, "measured") << "a folder of depth maps is a measurement";
   EXPECT_NEAR(s.keyframe_depth_error, 0.06, 0.02);
   EXPECT_LT(s.keyframe_depth_error_after_scale, 0.03);
   EXPECT_NEAR(s.depth_error_scale, 1.0 / 1.06, 0.02);
+  // The same folder given as a model's predictions runs as one, and the map keeps the priors'
+  // mean scale as well.
+  o.depth_kind = slam::DepthPriorKind::kModel;
+  o.out_dir = testing::TempDir() + "/scaled_model";
+  const RunSummary m = RunPipeline(o);
+  EXPECT_EQ(m.depth_kind, "model");
+  EXPECT_THAT(ReadTextFile(o.out_dir + "/summary.json"), HasSubstr("\"depth_kind\": \"model\""));
+  EXPECT_LT(m.keyframe_depth_error_after_scale, 0.03);
+  EXPECT_NEAR(m.depth_error_scale, 1.0 / 1.06, 0.02);
 }
 
 TEST_F(PipelineTest, ThreadedAndSequentialRunsGiveTheSameMap) {
@@ -302,10 +312,11 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   const std::string path = testing::TempDir() + "/run.yaml";
   WriteTextFileAtomically(
       path,
-      "run: {mode: rgbd, threaded: true}\n"
+      "run: {mode: rgbd, threaded: true, depth_kind: model}\n"
       "preprocess: {size: 256}\n"
       "slam: {window: 30, photometric_weight: 0.01, photometric_in_frontend: false,\n"
-      "       photometric_in_frontend_rgb: true,\n"
+      "       photometric_in_frontend_rgb: true, measured_photometric_in_frontend: true,\n"
+      "       measured_dark_level: 4, measured_prior_scale_freedom: 0.25,\n"
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
       "       finish_threads: 1, frontend_threads: 1}\n"
@@ -317,6 +328,11 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   ApplyRunConfig(path, &o);
   EXPECT_EQ(o.mode, SlamMode::kRgbd);
   EXPECT_TRUE(o.threaded);
+  EXPECT_EQ(o.depth_kind, slam::DepthPriorKind::kModel);
+  EXPECT_TRUE(o.slam.measured_prior.photometric_in_frontend);
+  EXPECT_EQ(o.slam.measured_prior.dark_level, 4);
+  EXPECT_DOUBLE_EQ(o.slam.measured_prior.prior_scale_freedom, 0.25);
+  EXPECT_FALSE(defaults.depth_kind.has_value()) << "unset: from the depth source";
   EXPECT_EQ(o.preprocess.output_width, 256);
   EXPECT_EQ(o.slam.window, 30);
   EXPECT_DOUBLE_EQ(o.slam.photometric_weight, 0.01);
@@ -357,6 +373,10 @@ TEST(RunConfig, MistakesNameTheFileAndTheKey) {
               HasSubstr("'slam.window' has a value of the wrong type"));
   EXPECT_THAT(error_of("slams: {window: 3}\n"), HasSubstr("unknown section 'slams'"));
   EXPECT_THAT(error_of("run: {mode: stereo}\n"), HasSubstr("run.mode: expected rgb or rgbd"));
+  EXPECT_THAT(
+      error_of("run: {depth_kind: sensor}\n"),
+      ::testing::AllOf(HasSubstr(path),
+                       HasSubstr("run.depth_kind: expected model or measured, found 'sensor'")));
   EXPECT_THAT(error_of("slam: [1, 2\n"), HasSubstr("not valid YAML"));
 }
 
