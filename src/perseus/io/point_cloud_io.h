@@ -1,6 +1,7 @@
 // Point clouds and their PLY files (DESIGN §4): binary little-endian PLY with `x y z` float32
 // (mm), `red green blue` uint8, `label` uint8, optional `confidence` float32, `keyframe` uint32,
-// `pixel` uint32 (v * width + u in that keyframe) and `nx ny nz` float32 — opens in CloudCompare, MeshLab and Open3D.
+// `pixel` uint32 (v * width + u in that keyframe) and `nx ny nz` float32 — opens in CloudCompare,
+// MeshLab and Open3D.
 #pragma once
 
 #include <cstdint>

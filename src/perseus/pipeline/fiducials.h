@@ -6,8 +6,8 @@
 // keyframe image, the reconstructed depth of that pixel is back-projected with the keyframe's
 // estimated pose. The ground-truth pose is used only to know at which pixel the mark appears
 // (a user clicks it); the 3D position, and so the measured distance, is the system's own. A mark
-// seen in several keyframes is averaged, the closer views weighing more (1 / depth²). The ratio estimated / true distance is the scale
-// accuracy (100% = exact).
+// seen in several keyframes is averaged, the closer views weighing more (1 / depth²). The ratio
+// estimated / true distance is the scale accuracy (100% = exact).
 #pragma once
 
 #include <string>
