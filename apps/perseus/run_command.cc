@@ -92,6 +92,8 @@ void AddRunCommand(CLI::App& app) {
                   "Testing: smooth relative noise added to the depth prior (e.g. 0.05)");
   cmd->add_option("--prior-scale", o.prior_scale,
                   "Testing: global scale error of the depth prior (e.g. 1.03)");
+  cmd->add_option("--prior-holes", o.prior_holes,
+                  "Testing: share of the depth prior's pixels made missing, in blobs (e.g. 0.3)");
   cmd->add_option("--seed", o.prior_seed, "Seed of the prior corruption");
   cmd->add_option("--eval-depth", o.gt_depth,
                   "Ground-truth depth folder (raw geometry): report the keyframe depth error");

@@ -29,6 +29,7 @@
 #include "perseus/models/model_card.h"
 #include "perseus/models/precomputed.h"
 #include "perseus/models/segmenter.h"
+#include "perseus/sim/depth_corruption.h"
 #include "perseus/util/bounded_queue.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
@@ -60,6 +61,10 @@ void PipelineOptions::Validate() const {
                     robot_refinement.smoothing_half_window_s >= 0 && robot_refinement.slam.Check(),
                 "run: invalid robot refinement options (registration.robot_refinement_*)");
   PERSEUS_CHECK(model_threads >= 1 && queue_capacity >= 1, "run: invalid thread options");
+  PERSEUS_CHECK(prior_noise >= 0 && prior_scale > 0 && prior_holes >= 0 && prior_holes < 1,
+                "run: expected --prior-noise ≥ 0, --prior-scale > 0 and --prior-holes in [0, 1), "
+                "found {} / {} / {}",
+                prior_noise, prior_scale, prior_holes);
 }
 
 namespace {
@@ -67,18 +72,6 @@ namespace {
 bool IsModelCard(const std::string& path) {
   const std::string ext = fs::path(path).extension().string();
   return ext == ".yaml" || ext == ".yml";
-}
-
-// depth · scale · (1 + smooth field), the field a coarse 8×8 Gaussian grid upsampled: the
-// low-frequency, per-frame error of a learned depth model.
-cv::Mat CorruptDepth(const cv::Mat& depth, double sigma, double scale, Rng& rng) {
-  cv::Mat coarse(8, 8, CV_32F);
-  for (int i = 0; i < 64; ++i) coarse.at<float>(i) = static_cast<float>(rng.Normal(0, sigma));
-  cv::Mat field;
-  cv::resize(coarse, field, depth.size(), 0, 0, cv::INTER_CUBIC);
-  cv::Mat out = depth.mul(1.0f + field) * scale;
-  out.setTo(0, depth <= 0);
-  return out;
 }
 
 // The keyframes' grid depth against ground truth (raw geometry, preprocessed like the frames).
@@ -163,9 +156,11 @@ struct Stages {
     } else {
       depth_mm = depth->Estimate(p.image, ref).depth_mm;  // the models see what SLAM sees
     }
-    if (options->prior_noise > 0 || options->prior_scale != 1.0) {
+    const sim::DepthCorruption corruption{options->prior_noise, options->prior_scale,
+                                          options->prior_holes};
+    if (corruption.Any()) {
       Rng rng(MixSeed(options->prior_seed, static_cast<uint64_t>(p.index)));
-      depth_mm = CorruptDepth(depth_mm, options->prior_noise, options->prior_scale, rng);
+      depth_mm = sim::CorruptDepth(depth_mm, corruption, rng);
     }
     const double valid = cv::countNonZero(depth_mm > 0) /
                          std::max(1.0, static_cast<double>(cv::countNonZero(pre->valid_mask())));

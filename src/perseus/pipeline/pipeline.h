@@ -82,9 +82,11 @@ struct PipelineOptions {
   // against them (RunSummary::keyframe_depth_error).
   std::string gt_depth;
   // Testing RGB-D mode without a learned model: the depth prior is multiplied by prior_scale and
-  // by a smooth relative noise field of standard deviation prior_noise (seeded per frame).
+  // by a smooth relative noise field of standard deviation prior_noise, and the share prior_holes
+  // of its valid pixels is missing in blobs (sim::CorruptDepth, seeded per frame).
   double prior_noise = 0.0;
   double prior_scale = 1.0;
+  double prior_holes = 0.0;
   uint64_t prior_seed = 1;
 
   FrameSourceOptions source;

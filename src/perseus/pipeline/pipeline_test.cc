@@ -261,6 +261,29 @@ TEST_F(PipelineTest, BadInputsAreClearErrorsBeforeAnyWork) {
   EXPECT_THAT(error_of(o), HasSubstr("000000.png: label 9 found, but the card " + masks +
                                      " has only 6 classes"));
   EXPECT_FALSE(fs::exists(o.out_dir));
+
+  o = Options(tmp + "/f");
+  o.prior_holes = 1.0;
+  EXPECT_THAT(error_of(o), HasSubstr("--prior-holes in [0, 1), found 0 / 1 / 1"));
+  EXPECT_FALSE(fs::exists(o.out_dir));
+}
+
+TEST_F(PipelineTest, APriorWithNoiseAScaleErrorAndHolesStillGivesTheShape) {
+  // The corrupted prior (5% smooth noise, 3% too deep) with a third of it missing in
+  // blobs, as a depth sensor drops out: the map keeps the prior's scale and the shape.
+  PipelineOptions o = Options(testing::TempDir() + "/holes");
+  o.gt_depth = *dir_ + "/data/depth";
+  o.prior_noise = 0.05;
+  o.prior_scale = 1.03;
+  o.prior_holes = 0.33;
+  o.robot_log.clear();
+  o.handeye.clear();
+  const RunSummary s = RunPipeline(o);
+  EXPECT_EQ(s.depth_kind, "measured");
+  EXPECT_LE(s.frames_lost, 2);
+  EXPECT_TRUE(s.depth_invalid_frames.empty()) << "two thirds of a prior is not nonsense";
+  EXPECT_LT(s.keyframe_depth_error_after_scale, 0.05);
+  EXPECT_NEAR(s.depth_error_scale, 1.0 / 1.03, 0.02);
 }
 
 // A depth "model" that returns nonsense for some frames (NaN, infinite, or nothing): those
