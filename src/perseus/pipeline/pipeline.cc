@@ -715,6 +715,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
            {"prior_fusion_neighbours", field(&o->slam.prior_fusion_neighbours)},
            {"prior_fusion_in_frontend", field(&o->slam.prior_fusion_in_frontend)},
+           {"prior_fusion_fills_holes", field(&o->slam.prior_fusion_fills_holes)},
            {"measured_photometric_in_frontend", field(&mp.photometric_in_frontend)},
            {"measured_dark_level", field(&mp.dark_level)},
            {"measured_prior_scale_freedom", field(&mp.prior_scale_freedom)},

@@ -701,6 +701,7 @@ class Slam::Impl {
       const Keyframe& kf, const std::vector<float>& own,
       const std::vector<std::pair<const Keyframe*, const std::vector<float>*>>& others,
       std::vector<float>* support) const {
+    const bool fill_holes = opt_.prior_fusion_fills_holes;
     constexpr double kOutlier = 0.1, kSamePoint = 0.1;
     constexpr double kAgree = 0.02;  // support: within 2% of the fused inverse depth
     const int w = grid_.width, h = grid_.height;
@@ -719,16 +720,27 @@ class Slam::Impl {
     const int stride = 1 + static_cast<int>(others.size());
     std::vector<double> logs(static_cast<size_t>(n) * stride);
     std::vector<int> count(n, 0);
+    std::vector<uint8_t> has_own(n, 0);
+    // Holes are filled only where the image is valid (a cell with a valid pixel), where the
+    // prior could have been measured; a model's prior has none there.
+    cv::Mat seen;
+    if (fill_holes && !kf.valid.empty())
+      cv::resize(kf.valid, seen, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    auto fillable = [&](int p) {
+      return fill_holes && kf.inv_depth[p] > 0 && (seen.empty() || seen.ptr<uchar>()[p] > 0);
+    };
     for (int p = 0; p < n; ++p)
-      if (own[p] > 0 && kf.inv_depth[p] > 0)
+      if (own[p] > 0 && kf.inv_depth[p] > 0) {
         logs[p * stride + count[p]++] = std::log(own[p] / kf.inv_depth[p]);
+        has_own[p] = 1;
+      }
     for (const auto& [m, prior_m] : others) {
       const SE3 m_from_kf = m->world_from_cam.Inverse() * kf.world_from_cam;
       const Mat3 rot = m_from_kf.rotation_matrix();
       const Vec3 t = m_from_kf.translation();
       for (int v = 0, p = 0; v < h; ++v)
         for (int u = 0; u < w; ++u, ++p) {
-          if (count[p] == 0) continue;
+          if (!has_own[p] && !fillable(p)) continue;
           // kf's point at inverse depth r seen from m, times r: R (x, y, 1) + r t.
           const double rho = kf.inv_depth[p];
           const Vec3 ray = rot * Vec3((u - grid_.cx) / grid_.fx, (v - grid_.cy) / grid_.fy, 1.0);
@@ -763,7 +775,8 @@ class Slam::Impl {
     std::vector<float> out(own);
     std::vector<double> sorted;
     for (int p = 0; p < n; ++p) {
-      if (count[p] == 0) continue;
+      // A cell without a prior of its own takes the neighbours' where two or more see it.
+      if (count[p] == 0 || (!has_own[p] && count[p] < 2)) continue;
       double* l = &logs[p * stride];
       sorted.assign(l, l + count[p]);
       std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
@@ -774,10 +787,11 @@ class Slam::Impl {
         if (std::abs(l[k] - med) <= kOutlier) sum += l[k], ++cnt;
       const double fused = sum / cnt;
       out[p] = static_cast<float>(kf.inv_depth[p] * std::exp(fused));
-      if (support != nullptr && count[p] > 1) {
+      const int first = has_own[p];  // the neighbours' entries
+      if (support != nullptr && count[p] > first) {
         int agree = 0;
-        for (int k = 1; k < count[p]; ++k) agree += std::abs(l[k] - fused) <= kAgree;
-        (*support)[p] = static_cast<float>(agree) / static_cast<float>(count[p] - 1);
+        for (int k = first; k < count[p]; ++k) agree += std::abs(l[k] - fused) <= kAgree;
+        (*support)[p] = static_cast<float>(agree) / static_cast<float>(count[p] - first);
       }
     }
     return out;

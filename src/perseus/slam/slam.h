@@ -185,6 +185,9 @@ struct SlamOptions {
   // 4–11 ms per frame on `perseus bench` (25-keyframe window) for no better depth.
   int prior_fusion_neighbours = 3;
   bool prior_fusion_in_frontend = false;
+  // The fusion also gives a cell of the valid image without a prior of its own (a sensor's
+  // dropout, a model's invalid pixels) the mean of what two or more neighbours' priors say there.
+  bool prior_fusion_fills_holes = true;
   // RGB-D: what the prior is; a measured one runs with `measured_prior`'s settings in place of
   // photometric_in_frontend, correspondence.dark_level and prior_scale_freedom.
   DepthPriorKind prior_kind = DepthPriorKind::kModel;

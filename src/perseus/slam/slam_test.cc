@@ -396,6 +396,46 @@ TEST(Slam, AMeasuredPriorRunsWithItsOwnSettings) {
   EXPECT_NE(poses, keyframe_poses(TestOptions()));
 }
 
+// A prior with a hole that moves from frame to frame (a sensor's dropout): the global BA's
+// fusion gives each keyframe's hole the neighbours' priors, and the depth there comes out closer
+// to the truth than from the flow alone (1.10% against 1.40% here).
+TEST(Slam, PriorFusionFillsAKeyframesHolesFromItsNeighbours) {
+  Rng rng = testing::TestRng();
+  const Sequence s = MakeSequence(30, rng);
+  const int hole = 64, y0 = 64;  // input px: 8×8 cells of the 24×24 grid
+  auto hole_x = [&](int k) { return 16 + (k * 37) % (192 - hole - 32); };
+  // Median over the keyframes of the median relative error inside each one's own hole, each
+  // keyframe's median scale removed.
+  auto hole_error = [&](bool fill) {
+    SlamOptions o = TestOptions();
+    o.prior_kind = DepthPriorKind::kMeasured;
+    o.prior_fusion_fills_holes = fill;
+    Slam slam(s.camera, o);
+    for (size_t k = 0; k < s.images.size(); ++k) {
+      cv::Mat prior = s.depths[k] * 10.0;
+      prior(cv::Rect(hole_x(static_cast<int>(k)), y0, hole, hole)).setTo(0);
+      slam.Track({s.images[k], prior, {}, s.t_ns[k], {}});
+    }
+    slam.Finish();
+    std::vector<double> per_keyframe;
+    for (const KeyframeResult& kf : slam.keyframes()) {
+      const std::vector<double> ratio = DepthRatios(kf, s);
+      std::vector<double> all(ratio);
+      const double scale = Median(all);
+      std::vector<double> err;
+      const int cx = hole_x(kf.frame_index) / 8, cy = y0 / 8;
+      for (int y = cy + 1; y < cy + hole / 8 - 1; ++y)  // cells wholly inside, one in
+        for (int x = cx + 1; x < cx + hole / 8 - 1; ++x)
+          err.push_back(std::abs(ratio[y * kf.inv_depth.cols + x] / scale - 1.0));
+      per_keyframe.push_back(Median(err));
+    }
+    return Median(per_keyframe);
+  };
+  const double without = hole_error(false), with = hole_error(true);
+  EXPECT_LT(with, 0.85 * without) << "with " << with << ", without " << without;
+  EXPECT_LT(with, 0.02);
+}
+
 // The frontend's edge measurements, the global BA's correspondences and the non-keyframe
 // refinement run on several threads; the result is the same as on one.
 TEST(Slam, ThreadsDoNotChangeTheResult) {
