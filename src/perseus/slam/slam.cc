@@ -65,6 +65,14 @@ struct Edge {
 
 double MedianOf(std::vector<float> v) { return Median(std::move(v), 1.0f); }
 
+// Per grid cell, non-zero where the cell has a valid pixel (empty when every pixel is valid).
+cv::Mat CellsWithValidPixels(const cv::Mat& valid, const GridCamera& grid) {
+  cv::Mat cells;
+  if (!valid.empty())
+    cv::resize(valid, cells, cv::Size(grid.width, grid.height), 0, 0, cv::INTER_AREA);
+  return cells;
+}
+
 }  // namespace
 
 bool SlamOptions::Check() const {
@@ -376,7 +384,17 @@ class Slam::Impl {
       for (float p : kf->prior)
         if (p > 0) valid.push_back(p);
       const float fill = valid.empty() ? static_cast<float>(init) : MedianOf(valid);
-      for (int p = 0; p < n; ++p) kf->inv_depth[p] = kf->prior[p] > 0 ? kf->prior[p] : fill;
+      // Where the prior has a hole in the valid image, the previous keyframe's depth carried
+      // over (when there is one) is a better start than the prior's median.
+      const bool carried = SegmentKeyframes() > 0 && !valid.empty();
+      const cv::Mat seen = CellsWithValidPixels(kf->valid, grid_);
+      for (int p = 0; p < n; ++p) {
+        const bool in_image = seen.empty() || seen.ptr<uchar>()[p] > 0;
+        if (kf->prior[p] > 0)
+          kf->inv_depth[p] = kf->prior[p];
+        else if (!(carried && in_image))
+          kf->inv_depth[p] = fill;
+      }
     }
     keyframes_.push_back(std::move(kf));
     return keyframes_.back().get();
@@ -723,9 +741,7 @@ class Slam::Impl {
     std::vector<uint8_t> has_own(n, 0);
     // Holes are filled only where the image is valid (a cell with a valid pixel), where the
     // prior could have been measured; a model's prior has none there.
-    cv::Mat seen;
-    if (fill_holes && !kf.valid.empty())
-      cv::resize(kf.valid, seen, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    const cv::Mat seen = fill_holes ? CellsWithValidPixels(kf.valid, grid_) : cv::Mat();
     auto fillable = [&](int p) {
       return fill_holes && kf.inv_depth[p] > 0 && (seen.empty() || seen.ptr<uchar>()[p] > 0);
     };
