@@ -269,7 +269,8 @@ struct KeyframeResult {
   cv::Mat valid;       // CV_8U valid-pixel mask of the input (empty: all valid)
   // CV_32F grid (empty where the priors were not fused): per cell, the share of the neighbouring
   // keyframes' priors that agree within 2% with the fused prior (SlamOptions::
-  // prior_fusion_neighbours), 0 where none sees the cell or the keyframe has no prior there. Fused
+  // prior_fusion_neighbours; a cell filled from them, prior_fusion_fills_holes: of those that
+  // filled it), 0 where none sees the cell or it has no prior, own or filled. Fused
   // priors make neighbouring keyframes' depths agree with one another; this says whether the priors
   // themselves did.
   cv::Mat prior_support;
