@@ -213,8 +213,13 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   }
   std::unique_ptr<models::DepthEstimator> depth;
   bool depth_precomputed = false;
+  // A model card's output is a model's prior, a folder of depth maps a measurement (unless told).
+  slam::DepthPriorKind depth_kind = slam::DepthPriorKind::kModel;
   if (options.mode == SlamMode::kRgbd) {
-    if (IsModelCard(options.depth)) {
+    const bool card = IsModelCard(options.depth);
+    depth_kind = options.depth_kind.value_or(card ? slam::DepthPriorKind::kModel
+                                                  : slam::DepthPriorKind::kMeasured);
+    if (card) {
       depth = models::LoadDepthEstimator(options.depth, model_options);
       depth_precomputed = depth->card().runtime == models::Runtime::kPrecomputed;
     } else {
@@ -257,11 +262,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   slam::SlamOptions slam_options = options.slam;
   slam_options.threaded = false;  // the pipeline provides the threads
   if (depth) {
-    slam_options.prior_kind =
-        options.depth_kind.value_or(IsModelCard(options.depth) ? slam::DepthPriorKind::kModel
-                                                               : slam::DepthPriorKind::kMeasured);
-    summary.depth_kind =
-        slam_options.prior_kind == slam::DepthPriorKind::kModel ? "model" : "measured";
+    slam_options.prior_kind = depth_kind;
+    summary.depth_kind = depth_kind == slam::DepthPriorKind::kModel ? "model" : "measured";
     PERSEUS_LOG_INFO("depth prior: {} ({})", options.depth, summary.depth_kind);
   }
   slam::Slam slam(pre.output_camera(), slam_options);

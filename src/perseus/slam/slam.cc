@@ -30,6 +30,7 @@ struct Keyframe {
   int segment = 0;
   cv::Mat image;
   cv::Mat valid;
+  cv::Mat valid_cells;  // CellsWithValidPixels(valid): grid cells with a valid pixel
   CorrespondenceFrame corr;
   PhotometricImage photo;  // empty pixels when the photometric term is off
   SE3 world_from_cam;
@@ -358,6 +359,7 @@ class Slam::Impl {
     kf->segment = segment_;
     kf->image = frame.image.clone();
     kf->valid = frame.valid.empty() ? cv::Mat() : frame.valid.clone();
+    kf->valid_cells = CellsWithValidPixels(kf->valid, grid_);
     kf->corr = std::move(corr);
     kf->world_from_cam = pose;
     const int n = grid_.size();
@@ -387,9 +389,8 @@ class Slam::Impl {
       // Where the prior has a hole in the valid image, the previous keyframe's depth carried
       // over (when there is one) is a better start than the prior's median.
       const bool carried = SegmentKeyframes() > 0 && !valid.empty();
-      const cv::Mat seen = CellsWithValidPixels(kf->valid, grid_);
       for (int p = 0; p < n; ++p) {
-        const bool in_image = seen.empty() || seen.ptr<uchar>()[p] > 0;
+        const bool in_image = kf->valid_cells.empty() || kf->valid_cells.ptr<uchar>()[p] > 0;
         if (kf->prior[p] > 0)
           kf->inv_depth[p] = kf->prior[p];
         else if (!(carried && in_image))
@@ -741,9 +742,9 @@ class Slam::Impl {
     std::vector<uint8_t> has_own(n, 0);
     // Holes are filled only where the image is valid (a cell with a valid pixel), where the
     // prior could have been measured; a model's prior has none there.
-    const cv::Mat seen = fill_holes ? CellsWithValidPixels(kf.valid, grid_) : cv::Mat();
     auto fillable = [&](int p) {
-      return fill_holes && kf.inv_depth[p] > 0 && (seen.empty() || seen.ptr<uchar>()[p] > 0);
+      return fill_holes && kf.inv_depth[p] > 0 &&
+             (kf.valid_cells.empty() || kf.valid_cells.ptr<uchar>()[p] > 0);
     };
     for (int p = 0; p < n; ++p)
       if (own[p] > 0 && kf.inv_depth[p] > 0) {
