@@ -20,7 +20,8 @@ bool SegmentedMapOptions::Check() const {
          max_depth_over_median > 1.0 && min_parallax_deg >= 0 && min_parallax_deg < 90 &&
          min_prior_support >= 0 && min_prior_support <= 1 && target_margin_px >= 0 &&
          min_kept_neighbours >= 0 && min_kept_neighbours <= 8 && min_keyframe_kept_share >= 0 &&
-         min_keyframe_kept_share <= 1;
+         min_keyframe_kept_share <= 1 && visibility_neighbours >= 0 && visibility_tolerance > 0 &&
+         (occlusion_test_depth_over_median == 0 || occlusion_test_depth_over_median > 1.0);
 }
 
 namespace {
@@ -151,14 +152,57 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
   const int n = static_cast<int>(keyframes.size());
 
   std::vector<cv::Mat> depth(n);
+  std::vector<float> median_depth(n);
   std::vector<SE3> cam_from_world(n);
   tbb::parallel_for(0, n, [&](int k) {
     depth[k] = DepthAtImage(keyframes[k], options);
+    median_depth[k] = MedianPositive(depth[k]);
     cam_from_world[k] = keyframes[k].world_from_cam.Inverse();
   });
 
+  // The depth keyframe m sees where p_world projects (0: outside its image or invalid there),
+  // and p_world's depth in m.
+  auto depth_in = [&](int m, const Vec3& p_world, double* z) -> float {
+    const Vec3 q = cam_from_world[m] * p_world;
+    *z = q.z();
+    if (q.z() <= 0) return 0.0f;
+    const PinholeCamera& cm = keyframes[m].camera;
+    const int um = static_cast<int>(std::lround(cm.fx() * q.x() / q.z() + cm.cx()));
+    const int vm = static_cast<int>(std::lround(cm.fy() * q.y() / q.z() + cm.cy()));
+    if (um < 0 || vm < 0 || um >= cm.width() || vm >= cm.height()) return 0.0f;
+    return depth[m].at<float>(vm, um);
+  };
+  // Whether a neighbour that sees depth dm agrees with a point at depth qz in its camera.
+  auto agrees = [&](double qz, float dm) {
+    return std::abs(qz - dm) <= options.max_relative_depth_difference * dm;
+  };
+
   std::map<uint8_t, Color8> class_color;
   for (const ClassInfo& c : classes) class_color[c.label] = c.color;
+
+  // The visibility test (SegmentedMapOptions::visibility_neighbours): true when the neighbours
+  // that see through the point (and, far down the lumen, those that see something in front of
+  // it) do not outnumber those that agree with it.
+  auto passes_visibility_test = [&](int k, const Vec3& p_world, float d) {
+    if (options.visibility_neighbours <= 0) return true;
+    const bool far = options.occlusion_test_depth_over_median > 0 && median_depth[k] > 0 &&
+                     d > options.occlusion_test_depth_over_median * median_depth[k];
+    int agree = 0, against = 0;
+    for (int m = std::max(0, k - options.visibility_neighbours);
+         m <= std::min(n - 1, k + options.visibility_neighbours); ++m) {
+      if (m == k) continue;
+      double qz;
+      const float dm = depth_in(m, p_world, &qz);
+      if (dm <= 0) continue;
+      if (agrees(qz, dm)) {
+        ++agree;
+      } else if (qz < (1.0 - options.visibility_tolerance) * dm ||
+                 (far && qz > (1.0 + options.visibility_tolerance) * dm)) {
+        ++against;
+      }
+    }
+    return against <= agree;
+  };
 
   // Each keyframe's points, then concatenated in keyframe order (deterministic).
   std::vector<PointCloud> per_kf(n);
@@ -196,15 +240,10 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
         const Vec3 ray_k = (p_world - kf.world_from_cam.translation()).normalized();
         for (int m = lo; m <= hi && options.min_agreeing_views > 0; ++m) {
           if (m == k) continue;
-          const Vec3 q = cam_from_world[m] * p_world;
-          if (q.z() <= 0) continue;
-          const PinholeCamera& cm = keyframes[m].camera;
-          const int um = static_cast<int>(std::lround(cm.fx() * q.x() / q.z() + cm.cx()));
-          const int vm = static_cast<int>(std::lround(cm.fy() * q.y() / q.z() + cm.cy()));
-          if (um < 0 || vm < 0 || um >= cm.width() || vm >= cm.height()) continue;
-          const float dm = depth[m].at<float>(vm, um);
+          double qz;
+          const float dm = depth_in(m, p_world, &qz);
           if (dm <= 0) continue;
-          if (std::abs(q.z() - dm) <= options.max_relative_depth_difference * dm) {
+          if (agrees(qz, dm)) {
             ++agree;
             const Vec3 ray_m = (p_world - keyframes[m].world_from_cam.translation()).normalized();
             min_cos_parallax = std::min(min_cos_parallax, ray_k.dot(ray_m));
@@ -215,6 +254,7 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
             min_cos_parallax > cos_min_parallax) {
           continue;
         }
+        if (!passes_visibility_test(k, p_world, d)) continue;
         const cv::Vec3b bgr = kf.image.at<cv::Vec3b>(v, u);
         out.points.push_back(p_world.cast<float>());
         out.colors.push_back(Color8(bgr[2], bgr[1], bgr[0]));

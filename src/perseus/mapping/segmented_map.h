@@ -69,8 +69,28 @@ struct SegmentedMapOptions {
   // comes from the depth prior (or the monocular smoothness) alone, and the neighbours agree
   // with it whatever its error. 0 = off. (Bench cao-1, RGB-D with the demo models, 3° against
   // off: one-sided Chamfer 0.53 against 0.61 mm, Hausdorff 5.3 against 6.9 mm, coverage 46
-  // against 56%; bph-1 with the previous depth model: Chamfer 0.96 against 2.39 mm.)
-  double min_parallax_deg = 3.0;
+  // against 56%; bph-1 with the previous depth model: Chamfer 0.96 against 2.39 mm. With the
+  // visibility test below, 3 → 2.5°: coverage within 1 mm 52.5/54.6/61.7/48.6/55.6/12.7 →
+  // 53.4/55.0/62.1/51.1/55.8/16.4%, Hausdorff at most 4.58 mm on all six before and after; 2°
+  // gave 54.5% on bph-1 and 21.3% on bph-sub but bph-sub's Hausdorff 5.01 mm.)
+  double min_parallax_deg = 2.5;
+  // Visibility test (free space), over the keyframes within this many positions before and
+  // after (0 = off): a kept pixel's point is projected into each; one that sees the surface more
+  // than visibility_tolerance (relative) farther away than the point says the point lies in front
+  // of what it sees, i.e. in space it sees through (a free-space violation, as in visibility-based
+  // depth-map fusion, Merrell et al. 2007), and the pixel is dropped when such neighbours
+  // outnumber those that agree (max_relative_depth_difference). Beyond
+  // occlusion_test_depth_over_median times the keyframe's median depth, neighbours that see the
+  // surface nearer than the point (the point hidden behind it) count against it as well: down
+  // the lumen, where the depth is least constrained, nearby views looking the same way rarely
+  // have anything in front of the far wall. 0 = the occlusion side off. (`perseus bench` RGB-D,
+  // off → 6 / 0.05 / 1.4, with min_parallax_deg 3: Hausdorff 2.95/3.17/2.69/4.76/5.77/4.12 →
+  // 2.95/2.59/2.69/3.86/4.58/4.12 mm for 1.6–5.0% of the points, coverage within 1 mm down by
+  // 0.1–0.4 points, segmentation precision up by 0–0.7. The worst points of bph-1 had been
+  // 10–20% too near, those of bph-2 15% too deep; 1.3 in place of 1.4 changed nothing.)
+  int visibility_neighbours = 6;
+  double visibility_tolerance = 0.05;
+  double occlusion_test_depth_over_median = 1.4;
   // Where a keyframe has prior_support, pixels where less than this share of the neighbouring
   // keyframes' depth priors agreed with the fused one are dropped (0.15: at least one of up to
   // six). Fused priors make neighbouring keyframes agree with one another whatever the priors'

@@ -233,6 +233,7 @@ TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {
   kfs[1].inv_depth(cv::Rect(0, 0, 4, 4)).setTo(0.002f);
   SegmentedMapOptions lax;
   lax.min_agreeing_views = 0;  // only the depth cut can remove them
+  lax.visibility_neighbours = 0;
   const SegmentedMap map = BuildSegmentedMap(kfs, kClasses, lax);
   float deepest = 0;
   for (const auto& p : map.all.points) deepest = std::max(deepest, p.z());
@@ -242,6 +243,62 @@ TEST(SegmentedMap, FarPointsNearTheInverseDepthClampAreDropped) {
   deepest = 0;
   for (const auto& p : kept.all.points) deepest = std::max(deepest, p.z());
   EXPECT_GT(deepest, 100.0f);
+}
+
+// Replaces a keyframe's depth, where its rays meet the plane within `radius` of (x, y), with the
+// depth of a false surface at z = `z` there: a piece of wrong geometry that the keyframes given
+// it agree on.
+void AddFalsePatch(MapKeyframe* kf, double x, double y, double radius, double z,
+                   int grid_stride = 8) {
+  const SE3 cam_from_world = kf->world_from_cam.Inverse();
+  for (int gv = 0; gv < kf->inv_depth.rows; ++gv) {
+    for (int gu = 0; gu < kf->inv_depth.cols; ++gu) {
+      const double u = grid_stride * (gu + 0.5) - 0.5, v = grid_stride * (gv + 0.5) - 0.5;
+      const Vec3 ray =
+          kf->world_from_cam.rotation() * Vec3((u - kf->camera.cx()) / kf->camera.fx(),
+                                               (v - kf->camera.cy()) / kf->camera.fy(), 1.0);
+      const Vec3 o = kf->world_from_cam.translation();
+      const Vec3 on_plane = o + (kPlaneZ - o.z()) / ray.z() * ray;
+      if (std::hypot(on_plane.x() - x, on_plane.y() - y) > radius) continue;
+      const Vec3 on_patch = o + (z - o.z()) / ray.z() * ray;
+      kf->inv_depth.at<float>(gv, gu) = static_cast<float>(1.0 / (cam_from_world * on_patch).z());
+    }
+  }
+}
+
+// Points of a false surface that three keyframes agree on (so the multi-view test passes) but
+// that the ten others see through, or, far down, see in front of: the visibility test drops them
+// and keeps the plane.
+TEST(SegmentedMap, VisibilityTestDropsWhatOtherViewsSeeThroughOrPast) {
+  for (const double patch_z : {8.0, 15.0}) {  // in front of the plane; 1.5 × its depth behind
+    std::vector<MapKeyframe> kfs = MakeKeyframes(13);
+    for (int k = 5; k <= 7; ++k) AddFalsePatch(&kfs[k], 1.8, 0.0, 2.0, patch_z);
+    // Points on the false surface (the upsampling's smear at its rim lies in between).
+    auto on_patch = [&](const SegmentedMap& map) {
+      int n = 0;
+      for (const auto& p : map.all.points) n += std::abs(p.z() - patch_z) < 0.02 * patch_z;
+      return n;
+    };
+    SegmentedMapOptions on, off;
+    on.min_parallax_deg = off.min_parallax_deg = 0;  // the visibility test alone
+    off.visibility_neighbours = 0;
+    const SegmentedMap unfiltered = BuildSegmentedMap(kfs, kClasses, off);
+    ASSERT_GT(on_patch(unfiltered), 50) << "patch at z = " << patch_z;
+    const SegmentedMap filtered = BuildSegmentedMap(kfs, kClasses, on);
+    EXPECT_EQ(on_patch(filtered), 0) << "patch at z = " << patch_z;
+    EXPECT_GT(filtered.all.size(), unfiltered.all.size() * 9 / 10) << "patch at z = " << patch_z;
+    if (patch_z > kPlaneZ) {
+      // Behind the surface only counts far down (here beyond 1.4 × the median depth).
+      on.occlusion_test_depth_over_median = 0;
+      EXPECT_EQ(on_patch(BuildSegmentedMap(kfs, kClasses, on)), on_patch(unfiltered));
+    }
+  }
+  SegmentedMapOptions bad;
+  bad.visibility_tolerance = 0;
+  EXPECT_FALSE(bad.Check());
+  bad = SegmentedMapOptions();
+  bad.occlusion_test_depth_over_median = 0.9;
+  EXPECT_FALSE(bad.Check());
 }
 
 // Depth that no neighbour triangulates (the camera barely moved) comes from the prior alone:

@@ -55,6 +55,8 @@ void PipelineOptions::Validate() const {
   PERSEUS_CHECK(preprocess.Check(), "run: invalid preprocessing options");
   PERSEUS_CHECK(slam.Check(), "run: invalid SLAM options");
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
+  PERSEUS_CHECK(MapOptionsFor(SlamMode::kRgb).Check(),
+                "run: invalid map options for RGB mode (map.*_in_rgb_mode)");
   PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
   PERSEUS_CHECK(scale_drift.Check(), "run: invalid scale drift options");
   PERSEUS_CHECK(robot_refinement.robot_noise_mm > 0 &&
@@ -65,6 +67,15 @@ void PipelineOptions::Validate() const {
                 "run: expected --prior-noise ≥ 0, --prior-scale > 0 and --prior-holes in [0, 1), "
                 "found {} / {} / {}",
                 prior_noise, prior_scale, prior_holes);
+}
+
+mapping::SegmentedMapOptions PipelineOptions::MapOptionsFor(SlamMode m) const {
+  mapping::SegmentedMapOptions o = map;
+  if (m == SlamMode::kRgb) {
+    o.min_parallax_deg = map_in_rgb_mode.min_parallax_deg;
+    o.visibility_neighbours = map_in_rgb_mode.visibility_neighbours;
+  }
+  return o;
 }
 
 namespace {
@@ -459,7 +470,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     }
   }
   Stopwatch map_watch;
-  mapping::SegmentedMap map = mapping::BuildSegmentedMap(map_kfs, classes, options.map);
+  mapping::SegmentedMap map =
+      mapping::BuildSegmentedMap(map_kfs, classes, options.MapOptionsFor(options.mode));
   summary.ms_mapping = map_watch.ElapsedMs();
   timing_rows.push_back(fmt::format("-1,0,mapping,{:.4f}\n", summary.ms_mapping));
 
@@ -743,16 +755,23 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)},
            {"dark_level", field(&o->slam.correspondence.dark_level)},
            {"dark_radius", field(&o->slam.correspondence.dark_radius)}});
-  section("map", {{"output_stride", field(&o->map.output_stride)},
-                  {"min_agreeing_views", field(&o->map.min_agreeing_views)},
-                  {"num_neighbours", field(&o->map.num_neighbours)},
-                  {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
-                  {"max_depth_over_median", field(&o->map.max_depth_over_median)},
-                  {"min_parallax_deg", field(&o->map.min_parallax_deg)},
-                  {"min_prior_support", field(&o->map.min_prior_support)},
-                  {"target_margin_px", field(&o->map.target_margin_px)},
-                  {"min_kept_neighbours", field(&o->map.min_kept_neighbours)},
-                  {"min_keyframe_kept_share", field(&o->map.min_keyframe_kept_share)}});
+  section(
+      "map",
+      {{"output_stride", field(&o->map.output_stride)},
+       {"min_agreeing_views", field(&o->map.min_agreeing_views)},
+       {"num_neighbours", field(&o->map.num_neighbours)},
+       {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
+       {"max_depth_over_median", field(&o->map.max_depth_over_median)},
+       {"min_parallax_deg", field(&o->map.min_parallax_deg)},
+       {"min_prior_support", field(&o->map.min_prior_support)},
+       {"target_margin_px", field(&o->map.target_margin_px)},
+       {"min_kept_neighbours", field(&o->map.min_kept_neighbours)},
+       {"min_keyframe_kept_share", field(&o->map.min_keyframe_kept_share)},
+       {"visibility_neighbours", field(&o->map.visibility_neighbours)},
+       {"visibility_tolerance", field(&o->map.visibility_tolerance)},
+       {"occlusion_test_depth_over_median", field(&o->map.occlusion_test_depth_over_median)},
+       {"min_parallax_deg_in_rgb_mode", field(&o->map_in_rgb_mode.min_parallax_deg)},
+       {"visibility_neighbours_in_rgb_mode", field(&o->map_in_rgb_mode.visibility_neighbours)}});
   section("registration",
           {{"with_scale", field(&o->registration.with_scale)},
            {"estimate_time_offset", field(&o->registration.estimate_time_offset)},

@@ -96,6 +96,17 @@ struct PipelineOptions {
   bool detect_circle = true;
   slam::SlamOptions slam;
   mapping::SegmentedMapOptions map;
+  // In RGB (monocular) mode these replace their fields of `map`: without a depth prior the
+  // keyframes' depths disagree more with one another, and the visibility test and the looser
+  // parallax that pay in RGB-D mode cost the BPH maps there (`perseus bench` RGB, 3° and no
+  // visibility test → 2.5° → 2.5° with it: Chamfer 0.647/1.681/1.178 → 0.689/1.721/1.660 →
+  // 0.767/1.929/1.801 mm on bph-1 / bph-2 / bph-sub; the CAO maps within ±0.01 mm).
+  struct RgbModeMap {
+    double min_parallax_deg = 3.0;
+    int visibility_neighbours = 0;
+  } map_in_rgb_mode;
+  // The map options a run in `mode` uses.
+  mapping::SegmentedMapOptions MapOptionsFor(SlamMode mode) const;
   registration::TrajectoryAlignmentOptions registration = DefaultRegistrationOptions();
   // After the one similarity, the scale drift along the trajectory against the robot
   // (registration/scale_drift.h); each keyframe's points and depth follow their own similarity.

@@ -331,6 +331,19 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   EXPECT_THAT(json, HasSubstr("\"depth_prior_dropped_frames\": ["));
 }
 
+// RGB mode's map takes its parallax and visibility test from map_in_rgb_mode, the rest from map.
+TEST(PipelineOptions, RgbModeMapsWithItsOwnParallaxAndNoVisibilityTest) {
+  PipelineOptions o;
+  o.map.output_stride = 3;
+  const mapping::SegmentedMapOptions rgbd = o.MapOptionsFor(SlamMode::kRgbd);
+  EXPECT_DOUBLE_EQ(rgbd.min_parallax_deg, o.map.min_parallax_deg);
+  EXPECT_GT(rgbd.visibility_neighbours, 0);
+  const mapping::SegmentedMapOptions rgb = o.MapOptionsFor(SlamMode::kRgb);
+  EXPECT_DOUBLE_EQ(rgb.min_parallax_deg, 3.0);
+  EXPECT_EQ(rgb.visibility_neighbours, 0);
+  EXPECT_EQ(rgb.output_stride, 3);
+}
+
 TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   const std::string path = testing::TempDir() + "/run.yaml";
   WriteTextFileAtomically(
@@ -343,7 +356,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
       "       finish_threads: 1, frontend_threads: 1}\n"
-      "map: {min_parallax_deg: 2.5}\n"
+      "map: {min_parallax_deg: 2.0, visibility_neighbours: 4,\n"
+      "     occlusion_test_depth_over_median: 0, min_parallax_deg_in_rgb_mode: 3.5}\n"
       "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3, robot_refinement: false,\n"
       "               robot_refinement_information: 0.5, robot_refinement_smoothing_s: 0.1}\n");
   PipelineOptions o;
@@ -367,7 +381,12 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.updates_per_keyframe, 3);
   EXPECT_EQ(o.slam.finish_threads, 1);
   EXPECT_EQ(o.slam.frontend_threads, 1);
-  EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.5);
+  EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.0);
+  EXPECT_EQ(o.map.visibility_neighbours, 4);
+  EXPECT_DOUBLE_EQ(o.map.occlusion_test_depth_over_median, 0.0);
+  EXPECT_DOUBLE_EQ(o.map_in_rgb_mode.min_parallax_deg, 3.5);
+  EXPECT_EQ(o.map_in_rgb_mode.visibility_neighbours,
+            defaults.map_in_rgb_mode.visibility_neighbours);
   EXPECT_FALSE(o.scale_drift.enabled);
   EXPECT_DOUBLE_EQ(o.scale_drift.knot_spacing_s, 3.0);
   EXPECT_FALSE(o.robot_refinement.enabled);
