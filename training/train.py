@@ -66,6 +66,33 @@ def canonical_view(img, zoom):
     return out, m
 
 
+def training_focal_px(data, size):
+    """The depth model's training focal length at network size: the mean rectified fx of the
+    in-air training sets (card input.focal_px; frames from another camera are resampled to it)."""
+    dirs = list_sets(data, r"^(cao|bph)_\d+$")
+    full = cv2.imread(os.path.join(dirs[0], "valid.png"), cv2.IMREAD_UNCHANGED).shape[1]
+    return round(float(np.mean([rectified_focal(d) for d in dirs])) * size / full, 2)
+
+
+def canonical_training_set(folder, size, focal_px):
+    """A submerged set's frames as the depth model sees them when perseus run takes the depth's
+    scale from the canonical view (models/README.md, input.focal_px): resampled about the centre
+    to the training focal length with a mirrored surround. The depth goes along (nearest) and is
+    zero in the surround, which the resampling invents, so the loss ignores it."""
+    data, _ = load_set(folder, size, full=True)
+    full = data["img_full"].shape[2]
+    zoom = focal_px * full / size / rectified_focal(folder)
+    out = {"img": [], "mask": [], "depth": []}
+    for img, depth in zip(data["img_full"], data["depth_full"]):
+        view, m = canonical_view(img, zoom)
+        d = cv2.warpAffine(depth, m, (full, full), flags=cv2.INTER_NEAREST,
+                           borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        out["img"].append(cv2.resize(view, (size, size), interpolation=cv2.INTER_AREA))
+        out["depth"].append(cv2.resize(d, (size, size), interpolation=cv2.INTER_NEAREST))
+        out["mask"].append(np.zeros((size, size), np.uint8))
+    return {k: np.stack(v) for k, v in out.items()}
+
+
 def load_set(folder, size, full=True):
     """Frames at network size (image: area, as the C++ runtime resizes; targets: nearest) and,
     with `full`, at the full preprocessed size (for evaluation; training does not keep them: a
@@ -242,7 +269,9 @@ def main():
     size = args.size
     channels = tuple(int(c) for c in args.channels.split(","))
 
-    train_re = rf"^{kind}_\d+$" if kind else r"^(cao|bph)_\d+$"
+    # Depth also trains on submerged BPH sets (bph_sub_<seed>) when there are any: each frame as
+    # it is and in its canonical view (canonical_training_set).
+    train_re = rf"^{kind}_\d+$" if kind else r"^(cao|bph|bph_sub)_\d+$"
     train_dirs = list_sets(args.data, train_re)
     test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
     if not train_dirs:
@@ -263,6 +292,11 @@ def main():
 
 def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts_path, k):
     train = [load_set(d, size, full=False)[0] for d in train_dirs]
+    submerged = [d for d in train_dirs if re.match(r"^bph_sub_\d+$", os.path.basename(d))]
+    if submerged and not kind:
+        focal_px = training_focal_px(args.data, size)
+        train += [canonical_training_set(d, size, focal_px) for d in submerged]
+        print(f"{len(submerged)} submerged sets, also in their canonical view (focal {focal_px} px)")
     img = np.concatenate([t["img"] for t in train])
     mask = np.concatenate([t["mask"] for t in train]).astype(np.int64)
     depth = np.concatenate([t["depth"] for t in train])
@@ -325,6 +359,8 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
                 "(default Preprocessor, 384x384)",
         "train_sets": [os.path.basename(d) for d in train_dirs],
+        "submerged_sets": "each frame as it is and in its canonical view" if any(
+            re.match(r"^bph_sub_\d+$", os.path.basename(d)) for d in train_dirs) else "none",
         "train_frames": int(n),
         "steps": step,
         "train_seconds": round(train_s),
@@ -342,12 +378,7 @@ def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, 
     tests = {os.path.basename(d): (*load_set(d, size), rectified_focal(d)) for d in test_dirs}
     # Depth: the training camera's focal length at the network input (the mean of the training
     # sets' rectified cameras), for frames from another camera (card input.focal_px).
-    focal_px = None
-    if not kind:
-        train_re = r"^(cao|bph)_\d+$"
-        fxs = [rectified_focal(d) for d in list_sets(args.data, train_re)]
-        full = next(iter(tests.values()))[0]["img_full"].shape[2]
-        focal_px = round(float(np.mean(fxs)) * size / full, 2)
+    focal_px = None if kind else training_focal_px(args.data, size)
     results = evaluate_onnx(onnx_path, args.task, tests, size, k, focal_px)
     print(json.dumps(results, indent=1))
     evaluation = {}
