@@ -180,30 +180,6 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
   std::map<uint8_t, Color8> class_color;
   for (const ClassInfo& c : classes) class_color[c.label] = c.color;
 
-  // The visibility test (SegmentedMapOptions::visibility_neighbours): true when the neighbours
-  // that see through the point (and, far down the lumen, those that see something in front of
-  // it) do not outnumber those that agree with it.
-  auto passes_visibility_test = [&](int k, const Vec3& p_world, float d) {
-    if (options.visibility_neighbours <= 0) return true;
-    const bool far = options.occlusion_test_depth_over_median > 0 && median_depth[k] > 0 &&
-                     d > options.occlusion_test_depth_over_median * median_depth[k];
-    int agree = 0, against = 0;
-    for (int m = std::max(0, k - options.visibility_neighbours);
-         m <= std::min(n - 1, k + options.visibility_neighbours); ++m) {
-      if (m == k) continue;
-      double qz;
-      const float dm = depth_in(m, p_world, &qz);
-      if (dm <= 0) continue;
-      if (agrees(qz, dm)) {
-        ++agree;
-      } else if (qz < (1.0 - options.visibility_tolerance) * dm ||
-                 (far && qz > (1.0 + options.visibility_tolerance) * dm)) {
-        ++against;
-      }
-    }
-    return against <= agree;
-  };
-
   // Each keyframe's points, then concatenated in keyframe order (deterministic).
   std::vector<PointCloud> per_kf(n);
   std::vector<int> considered(n, 0);
@@ -226,6 +202,8 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
     const double cos_min_parallax = std::cos(options.min_parallax_deg * M_PI / 180.0);
     const int lo = std::max(0, k - options.num_neighbours);
     const int hi = std::min(n - 1, k + options.num_neighbours);
+    const int agreement_window = options.min_agreeing_views > 0 ? options.num_neighbours : 0;
+    const int window = std::max(agreement_window, options.visibility_neighbours);
     PointCloud& out = per_kf[k];
     for (int v = 0; v < cam.height(); v += options.output_stride) {
       const float* d_row = depth[k].ptr<float>(v);
@@ -235,26 +213,44 @@ SegmentedMap BuildSegmentedMap(const std::vector<MapKeyframe>& keyframes,
         ++considered[k];
         const Vec3 p_cam(d * (u - cam.cx()) / cam.fx(), d * (v - cam.cy()) / cam.fy(), d);
         const Vec3 p_world = kf.world_from_cam * p_cam;
-        int agree = 0;
+        // One pass over the neighbours, nearest first, each projected once: the multi-view test
+        // (agreeing views within num_neighbours, and the widest angle among them) and the
+        // visibility test (SegmentedMapOptions::visibility_neighbours: views within that many
+        // that see through the point, or, far down the lumen, something in front of it, must
+        // not outnumber the agreeing ones there).
+        const bool far = options.occlusion_test_depth_over_median > 0 && median_depth[k] > 0 &&
+                         d > options.occlusion_test_depth_over_median * median_depth[k];
+        int agree = 0, visible_agree = 0, against = 0;
         double min_cos_parallax = 1.0;  // cosine of the widest agreeing triangulation angle
         const Vec3 ray_k = (p_world - kf.world_from_cam.translation()).normalized();
-        for (int m = lo; m <= hi && options.min_agreeing_views > 0; ++m) {
-          if (m == k) continue;
-          double qz;
-          const float dm = depth_in(m, p_world, &qz);
-          if (dm <= 0) continue;
-          if (agrees(qz, dm)) {
-            ++agree;
-            const Vec3 ray_m = (p_world - keyframes[m].world_from_cam.translation()).normalized();
-            min_cos_parallax = std::min(min_cos_parallax, ray_k.dot(ray_m));
+        auto multi_view_ok = [&] {
+          return agree >= options.min_agreeing_views &&
+                 !(options.min_parallax_deg > 0 && options.min_agreeing_views > 0 &&
+                   min_cos_parallax > cos_min_parallax);
+        };
+        for (int off = 1; off <= window; ++off) {
+          for (const int m : {k - off, k + off}) {
+            if (m < 0 || m >= n) continue;
+            double qz;
+            const float dm = depth_in(m, p_world, &qz);
+            if (dm <= 0) continue;
+            if (agrees(qz, dm)) {
+              if (off <= agreement_window) {
+                ++agree;
+                const Vec3 ray_m =
+                    (p_world - keyframes[m].world_from_cam.translation()).normalized();
+                min_cos_parallax = std::min(min_cos_parallax, ray_k.dot(ray_m));
+              }
+              if (off <= options.visibility_neighbours) ++visible_agree;
+            } else if (off <= options.visibility_neighbours &&
+                       (qz < (1.0 - options.visibility_tolerance) * dm ||
+                        (far && qz > (1.0 + options.visibility_tolerance) * dm))) {
+              ++against;
+            }
           }
+          if (off == agreement_window && !multi_view_ok()) break;  // rejected already
         }
-        if (agree < options.min_agreeing_views) continue;
-        if (options.min_parallax_deg > 0 && options.min_agreeing_views > 0 &&
-            min_cos_parallax > cos_min_parallax) {
-          continue;
-        }
-        if (!passes_visibility_test(k, p_world, d)) continue;
+        if (!multi_view_ok() || against > visible_agree) continue;
         const cv::Vec3b bgr = kf.image.at<cv::Vec3b>(v, u);
         out.points.push_back(p_world.cast<float>());
         out.colors.push_back(Color8(bgr[2], bgr[1], bgr[0]));
