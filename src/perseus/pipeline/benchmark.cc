@@ -309,6 +309,16 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
     return r.fiducials && r.fiducials->measured > 0 ? Fmt(100.0 * r.fiducials->mean_ratio, 2)
                                                     : std::string("—");
   });
+  add_reg("  standard error over the pairs (%)", [](const BenchRun& r) {
+    return r.fiducials && r.fiducials->measured > 1
+               ? Fmt(100.0 * r.fiducials->ratio_standard_error, 2)
+               : std::string("—");
+  });
+  add_reg("  with the true depth at the marks (%)", [](const BenchRun& r) {
+    return r.fiducials && r.fiducials->measured > 0
+               ? Fmt(100.0 * r.fiducials->mean_ratio_true_depth, 2)
+               : std::string("—");
+  });
   add_reg("fiducial pairs measured", [](const BenchRun& r) {
     return r.fiducials ? fmt::format("{}/{}", r.fiducials->measured, r.fiducials->pairs.size())
                        : std::string("—");
@@ -384,6 +394,18 @@ std::string FormatBenchJson(const std::vector<BenchRun>& runs) {
       if (r.fiducials) {
         e["fiducial_scale_ratio"] = r.fiducials->mean_ratio;
         e["fiducial_pairs_measured"] = r.fiducials->measured;
+        e["fiducial_ratio_sd"] = r.fiducials->ratio_sd;
+        e["fiducial_ratio_standard_error"] = r.fiducials->ratio_standard_error;
+        e["fiducial_scale_ratio_true_depth"] = r.fiducials->mean_ratio_true_depth;
+        nlohmann::json pairs = nlohmann::json::array();
+        for (const FiducialPair& p : r.fiducials->pairs)
+          pairs.push_back({{"id", p.id},
+                           {"true_mm", p.true_mm},
+                           {"estimated_mm", p.estimated_mm},
+                           {"estimated_true_depth_mm", p.estimated_true_depth_mm},
+                           {"views_a", p.views_a},
+                           {"views_b", p.views_b}});
+        e["fiducial_pairs"] = pairs;
       }
     }
     j.push_back(e);

@@ -48,8 +48,10 @@ namespace {
 // see it, weighted by 1 / depth² (a depth's error grows with the distance — in proportion for a
 // learned prior, with its square for triangulation — so a mark seen up close and the same mark
 // seen far down the lumen are not worth the same); false if no keyframe sees it.
+// With `true_depth` each view's point is placed at the true depth of the mark instead (the
+// weights and the views are the same).
 bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
-            const Trajectory& ct_from_cam, Vec3* p_map, int* count) {
+            const Trajectory& ct_from_cam, bool true_depth, Vec3* p_map, int* count) {
   Vec3 sum = Vec3::Zero();
   double weight = 0;
   *count = 0;
@@ -68,7 +70,8 @@ bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
     if (!(d > 0)) continue;
     // Visible and reconstructed at about the right depth (an occluded mark would be far off).
     if (std::abs(d - p_cam.z()) > 0.25 * p_cam.z()) continue;
-    const Vec3 local(d * (u - c.cx()) / c.fx(), d * (w - c.cy()) / c.fy(), d);
+    const double z = true_depth ? p_cam.z() : d;
+    const Vec3 local(z * (u - c.cx()) / c.fx(), z * (w - c.cy()) / c.fy(), z);
     const double wd = 1.0 / (static_cast<double>(d) * d);
     sum += wd * (v.world_from_cam * local);
     weight += wd;
@@ -87,26 +90,41 @@ FiducialScale MeasureFiducialScale(const std::string& run_dir,
   const std::vector<eval::KeyframeView> views =
       eval::ReadKeyframeViews(run_dir + "/keyframes", run_dir + "/masks");
   FiducialScale out;
-  double sum_ratio = 0, sum_err = 0;
+  std::vector<double> ratios;
+  double sum_err = 0, sum_true_depth = 0;
   for (const Fiducial& f : fiducials) {
     FiducialPair p;
     p.id = f.id;
     p.true_mm = f.distance_mm;
-    Vec3 a, b;
-    const bool ha = Locate(f.a_ct, views, ct_from_cam, &a, &p.views_a);
-    const bool hb = Locate(f.b_ct, views, ct_from_cam, &b, &p.views_b);
+    Vec3 a, b, at, bt;
+    int unused = 0;
+    const bool ha = Locate(f.a_ct, views, ct_from_cam, false, &a, &p.views_a);
+    const bool hb = Locate(f.b_ct, views, ct_from_cam, false, &b, &p.views_b);
     if (ha && hb) {
+      Locate(f.a_ct, views, ct_from_cam, true, &at, &unused);
+      Locate(f.b_ct, views, ct_from_cam, true, &bt, &unused);
       p.estimated_mm = (a - b).norm();
+      p.estimated_true_depth_mm = (at - bt).norm();
       const double r = p.estimated_mm / p.true_mm;
-      sum_ratio += r;
+      ratios.push_back(r);
       sum_err += std::abs(r - 1.0);
-      ++out.measured;
+      sum_true_depth += p.estimated_true_depth_mm / p.true_mm;
     }
     out.pairs.push_back(p);
   }
+  out.measured = static_cast<int>(ratios.size());
   if (out.measured > 0) {
-    out.mean_ratio = sum_ratio / out.measured;
+    double sum = 0;
+    for (double r : ratios) sum += r;
+    out.mean_ratio = sum / out.measured;
     out.mean_abs_error_pct = 100.0 * sum_err / out.measured;
+    out.mean_ratio_true_depth = sum_true_depth / out.measured;
+  }
+  if (out.measured > 1) {
+    double ss = 0;
+    for (double r : ratios) ss += (r - out.mean_ratio) * (r - out.mean_ratio);
+    out.ratio_sd = std::sqrt(ss / (out.measured - 1));
+    out.ratio_standard_error = out.ratio_sd / std::sqrt(static_cast<double>(out.measured));
   }
   return out;
 }

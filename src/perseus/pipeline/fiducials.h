@@ -8,6 +8,14 @@
 // (a user clicks it); the 3D position, and so the measured distance, is the system's own. A mark
 // seen in several keyframes is averaged, the closer views weighing more (1 / depth²). The ratio
 // estimated / true distance is the scale accuracy (100% = exact).
+//
+// Two figures say how far to trust it. With a handful of pairs the mean ratio has a sampling
+// error of its own: the standard error over the pairs. And the same marks located once more with
+// their true depth at their pixels (the z of the CT point in the true camera, mm) but the run's
+// poses separate the depth's share of the error from the poses' (the distance between two marks
+// that one view sees comes from its depth; the poses, and through them the registration, enter
+// where a mark's views are averaged and where its two ends come from different views). It means
+// what it says for a map in millimetres (a registered or RGB-D run's).
 #pragma once
 
 #include <string>
@@ -31,6 +39,8 @@ struct FiducialPair {
   int id = 0;
   double true_mm = 0;
   double estimated_mm = 0;  // 0 when a mark was not seen
+  // Located with the true depth at each mark's pixel and the run's poses (0 when not seen).
+  double estimated_true_depth_mm = 0;
   int views_a = 0, views_b = 0;
 };
 
@@ -39,6 +49,12 @@ struct FiducialScale {
   int measured = 0;       // pairs with both marks seen
   double mean_ratio = 0;  // mean of estimated / true over measured pairs
   double mean_abs_error_pct = 0;
+  // Sample standard deviation of the pairs' ratios and the standard error of their mean
+  // (sd / √measured); 0 with fewer than two pairs.
+  double ratio_sd = 0;
+  double ratio_standard_error = 0;
+  // mean_ratio with the marks at their true depth (FiducialPair::estimated_true_depth_mm).
+  double mean_ratio_true_depth = 0;
 };
 
 // `run_dir` is a pipeline output folder (keyframes/ with depths), `ct_from_cam` the ground-truth

@@ -25,6 +25,7 @@ class FiducialScaleTest : public ::testing::Test {
   struct View {
     double distance;
     double bias;
+    double right_bias = 0;  // > 0: the depth of the image's right half is off by this instead
   };
 
   void WriteRun(const std::vector<View>& views) {
@@ -37,8 +38,11 @@ class FiducialScaleTest : public ::testing::Test {
       const int64_t t_ns = static_cast<int64_t>(k) * 100000000;
       const SE3 ct_from_cam(Mat3::Identity(), Vec3(0.3 * k, 0, 20.0 - views[k].distance));
       gt.push_back({t_ns, ct_from_cam});
-      const cv::Mat depth(camera_.height(), camera_.width(), CV_32F,
-                          cv::Scalar(map_from_ct_.scale() * views[k].distance * views[k].bias));
+      cv::Mat depth(camera_.height(), camera_.width(), CV_32F,
+                    cv::Scalar(map_from_ct_.scale() * views[k].distance * views[k].bias));
+      if (views[k].right_bias > 0)
+        depth.colRange(camera_.width() / 2, camera_.width())
+            .setTo(map_from_ct_.scale() * views[k].distance * views[k].right_bias);
       kfs.push_back({t_ns, map_from_ct_.TransformPose(ct_from_cam), camera_,
                      cv::Mat(camera_.height(), camera_.width(), CV_8U, cv::Scalar(0)), depth});
       indices.push_back(static_cast<int>(k));
@@ -69,6 +73,39 @@ TEST_F(FiducialScaleTest, MeasuresTheMapsScaleFromExactDepth) {
   EXPECT_EQ(s.pairs[1].estimated_mm, 0.0);
   EXPECT_NEAR(s.mean_ratio, 1.02, 1e-4);
   EXPECT_NEAR(s.mean_abs_error_pct, 2.0, 1e-2);
+  // With the true depth (mm) and exact poses the ratio is 1 whatever the map's scale: the distance
+  // between two marks that one view sees comes from its depth.
+  EXPECT_NEAR(s.mean_ratio_true_depth, 1.0, 1e-4);
+  EXPECT_EQ(s.ratio_sd, 0.0);  // one pair: no spread to speak of
+  EXPECT_EQ(s.ratio_standard_error, 0.0);
+}
+
+// A depth 10% short everywhere shrinks the measured distance by 10%; with the true depth at the
+// marks the same (exact) poses measure it exactly, which says the error is the depth's.
+TEST_F(FiducialScaleTest, TheTrueDepthSeparatesTheDepthsErrorFromThePoses) {
+  WriteRun({{8, 0.9}, {10, 0.9}, {14, 0.9}});
+  const FiducialScale s = MeasureFiducialScale(run_dir_, fiducials_, ct_from_cam_);
+  ASSERT_EQ(s.measured, 1);
+  EXPECT_NEAR(s.mean_ratio, 0.9 * 1.02, 1e-3);
+  EXPECT_NEAR(s.mean_ratio_true_depth, 1.0, 1e-4);
+  EXPECT_NEAR(s.pairs[0].estimated_true_depth_mm, std::sqrt(104.0), 1e-3);
+}
+
+// Two pairs, one in each half of the image, where the depth is right and 10% short: ratios 1.02
+// and 0.918, their sample standard deviation |r₁ − r₂| / √2 and its standard error sd / √2.
+TEST_F(FiducialScaleTest, ReportsTheSpreadOverThePairs) {
+  WriteRun({{10, 1.0, 0.9}, {10, 1.0, 0.9}});
+  const std::vector<Fiducial> halves{{1, Vec3(-4, 1, 20), Vec3(-2, -2, 20), std::sqrt(13.0)},
+                                     {2, Vec3(2.5, 1, 20), Vec3(4, -2, 20), std::sqrt(11.25)}};
+  const FiducialScale s = MeasureFiducialScale(run_dir_, halves, ct_from_cam_);
+  ASSERT_EQ(s.measured, 2);
+  const double r1 = 1.02, r2 = 0.9 * 1.02;
+  EXPECT_NEAR(s.pairs[0].estimated_mm / s.pairs[0].true_mm, r1, 1e-3);
+  EXPECT_NEAR(s.pairs[1].estimated_mm / s.pairs[1].true_mm, r2, 1e-3);
+  EXPECT_NEAR(s.mean_ratio, (r1 + r2) / 2, 1e-3);
+  EXPECT_NEAR(s.ratio_sd, (r1 - r2) / std::sqrt(2.0), 1e-3);
+  EXPECT_NEAR(s.ratio_standard_error, (r1 - r2) / 2, 1e-3);
+  EXPECT_NEAR(s.mean_ratio_true_depth, 1.0, 1e-4);
 }
 
 // A depth 20% short shrinks what a view sees of the marks by 20%; views weigh 1 / depth², so two
