@@ -69,6 +69,13 @@ void PipelineOptions::Validate() const {
                 prior_noise, prior_scale, prior_holes);
 }
 
+slam::SlamOptions PipelineOptions::SlamOptionsFor(SlamMode m) const {
+  slam::SlamOptions o = slam;
+  if (m == SlamMode::kRgb)
+    o.correspondence.cell_mean_correction = slam_in_rgb_mode.cell_mean_correction;
+  return o;
+}
+
 mapping::SegmentedMapOptions PipelineOptions::MapOptionsFor(SlamMode m) const {
   mapping::SegmentedMapOptions o = map;
   if (m == SlamMode::kRgb) {
@@ -270,7 +277,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   if (depth && !depth_precomputed) models::SetRectifiedCamera(pre.output_camera(), depth.get());
   Stages stages{&options, &pre, depth.get(), depth_precomputed, first.image.size()};
 
-  slam::SlamOptions slam_options = options.slam;
+  slam::SlamOptions slam_options = options.SlamOptionsFor(options.mode);
   slam_options.threaded = false;  // the pipeline provides the threads
   if (depth) {
     slam_options.prior_kind = depth_kind;
@@ -753,6 +760,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
            {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},
            {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)},
+           {"cell_mean_correction_in_rgb_mode", field(&o->slam_in_rgb_mode.cell_mean_correction)},
            {"dark_level", field(&o->slam.correspondence.dark_level)},
            {"dark_radius", field(&o->slam.correspondence.dark_radius)}});
   section(

@@ -107,6 +107,22 @@ struct PipelineOptions {
   } map_in_rgb_mode;
   // The map options a run in `mode` uses.
   mapping::SegmentedMapOptions MapOptionsFor(SlamMode mode) const;
+  // In RGB (monocular) mode this replaces its field of `slam`: each grid cell's target is its
+  // centre's prediction plus the mean correction of its kept pixels
+  // (slam::CorrespondenceOptions::cell_mean_correction), which stops the cells that are only
+  // partly kept at the border of the other view from shortening forward motion. SLAM's benchmark
+  // (slam/README.md, twentieth session), RGB, without → with: 1.301/1.009/0.822/2.175/3.725 →
+  // 1.165/0.843/0.693/2.283/4.006% of the path (cao1/2/3, bph1/2; on BPH the steady drift
+  // falls and the step at the bladder neck, where the scale is not observed, comes out larger).
+  // `perseus bench --modes rgb`: trajectory ATE 1.036/0.699/0.972/1.231/2.246/2.798 →
+  // 0.788/0.580/0.792/0.831/1.743/1.761 mm, Chamfer 0.330/0.356/0.323/0.647/1.681/1.178 →
+  // 0.328/0.355/0.317/0.462/1.137/0.512 mm (cao-1/2/3, bph-1/2, bph-sub). RGB-D keeps `slam`'s
+  // (off: with the learned depth model its trajectories were worse).
+  struct RgbModeSlam {
+    bool cell_mean_correction = true;
+  } slam_in_rgb_mode;
+  // The SLAM options a run in `mode` uses.
+  slam::SlamOptions SlamOptionsFor(SlamMode mode) const;
   registration::TrajectoryAlignmentOptions registration = DefaultRegistrationOptions();
   // After the one similarity, the scale drift along the trajectory against the robot
   // (registration/scale_drift.h); each keyframe's points and depth follow their own similarity.

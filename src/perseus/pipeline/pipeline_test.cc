@@ -344,6 +344,20 @@ TEST(PipelineOptions, RgbModeMapsWithItsOwnParallaxAndNoVisibilityTest) {
   EXPECT_EQ(rgb.output_stride, 3);
 }
 
+// RGB mode's SLAM corrects each cell's mean target (slam_in_rgb_mode); RGB-D keeps `slam`'s.
+TEST(PipelineOptions, RgbModeSlamCorrectsTheCellMeans) {
+  PipelineOptions o;
+  o.slam.window = 17;
+  EXPECT_FALSE(o.SlamOptionsFor(SlamMode::kRgbd).correspondence.cell_mean_correction);
+  const slam::SlamOptions rgb = o.SlamOptionsFor(SlamMode::kRgb);
+  EXPECT_TRUE(rgb.correspondence.cell_mean_correction);
+  EXPECT_EQ(rgb.window, 17);
+  o.slam.correspondence.cell_mean_correction = true;
+  o.slam_in_rgb_mode.cell_mean_correction = false;
+  EXPECT_TRUE(o.SlamOptionsFor(SlamMode::kRgbd).correspondence.cell_mean_correction);
+  EXPECT_FALSE(o.SlamOptionsFor(SlamMode::kRgb).correspondence.cell_mean_correction);
+}
+
 TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   const std::string path = testing::TempDir() + "/run.yaml";
   WriteTextFileAtomically(
@@ -355,7 +369,7 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "       measured_dark_level: 4, measured_prior_scale_freedom: 0.25,\n"
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
-      "       finish_threads: 1, frontend_threads: 1}\n"
+      "       finish_threads: 1, frontend_threads: 1, cell_mean_correction_in_rgb_mode: false}\n"
       "map: {min_parallax_deg: 2.0, visibility_neighbours: 4,\n"
       "     occlusion_test_depth_over_median: 0, min_parallax_deg_in_rgb_mode: 3.5}\n"
       "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3, robot_refinement: false,\n"
@@ -381,6 +395,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.updates_per_keyframe, 3);
   EXPECT_EQ(o.slam.finish_threads, 1);
   EXPECT_EQ(o.slam.frontend_threads, 1);
+  EXPECT_FALSE(o.slam_in_rgb_mode.cell_mean_correction);
+  EXPECT_TRUE(defaults.slam_in_rgb_mode.cell_mean_correction);
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.0);
   EXPECT_EQ(o.map.visibility_neighbours, 4);
   EXPECT_DOUBLE_EQ(o.map.occlusion_test_depth_over_median, 0.0);

@@ -11,7 +11,7 @@
 //   perseus_slam_flow_bias DATA [GAP=10] [STEP=20] [key=value ...]
 //   keys: sigma (flow_normalization_sigma), preset (dis_preset), falloff_gamma
 //         (light_falloff_gamma, 0 = off), work_stride (working pixels per grid pixel),
-//         cell_correction (0/1)
+//         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -58,10 +58,11 @@ std::vector<float> GridInverseDepth(const cv::Mat& depth_mm, const GridCamera& g
 
 int Run(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr,
-                 "usage: %s DATA [GAP=10] [STEP=20] [sigma=S] [preset=P] "
-                 "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1]\n",
-                 argv[0]);
+    std::fprintf(
+        stderr,
+        "usage: %s DATA [GAP=10] [STEP=20] [sigma=S] [preset=P] "
+        "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1] [border_px=B] [fb_threshold=F]\n",
+        argv[0]);
     return 2;
   }
   const std::string data = argv[1];
@@ -79,6 +80,10 @@ int Run(int argc, char** argv) {
       co.dis_preset = std::stoi(value);
     } else if (key == "falloff_gamma") {
       co.light_falloff_gamma = std::stod(value);
+    } else if (key == "border_px") {
+      co.border_px = std::stod(value);
+    } else if (key == "fb_threshold") {
+      co.fb_threshold_px = std::stod(value);
     } else if (key == "work_stride") {
       co.work_stride = std::stoi(value);
     } else if (key == "cell_correction") {
