@@ -54,6 +54,8 @@ void PipelineOptions::Validate() const {
   PERSEUS_CHECK(source.Check(), "run: invalid frame source options");
   PERSEUS_CHECK(preprocess.Check(), "run: invalid preprocessing options");
   PERSEUS_CHECK(slam.Check(), "run: invalid SLAM options");
+  PERSEUS_CHECK(SlamOptionsFor(SlamMode::kRgb).Check(),
+                "run: invalid SLAM options for RGB mode (slam.*_in_rgb_mode)");
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
   PERSEUS_CHECK(MapOptionsFor(SlamMode::kRgb).Check(),
                 "run: invalid map options for RGB mode (map.*_in_rgb_mode)");
@@ -71,8 +73,10 @@ void PipelineOptions::Validate() const {
 
 slam::SlamOptions PipelineOptions::SlamOptionsFor(SlamMode m) const {
   slam::SlamOptions o = slam;
-  if (m == SlamMode::kRgb)
+  if (m == SlamMode::kRgb) {
     o.correspondence.cell_mean_correction = slam_in_rgb_mode.cell_mean_correction;
+    o.correspondence.border_px = slam_in_rgb_mode.border_px;
+  }
   return o;
 }
 
@@ -762,6 +766,8 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
            {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)},
            {"cell_mean_correction_in_rgb_mode", field(&o->slam_in_rgb_mode.cell_mean_correction)},
            {"dark_level", field(&o->slam.correspondence.dark_level)},
+           {"border_px", field(&o->slam.correspondence.border_px)},
+           {"border_px_in_rgb_mode", field(&o->slam_in_rgb_mode.border_px)},
            {"dark_radius", field(&o->slam.correspondence.dark_radius)}});
   section(
       "map",

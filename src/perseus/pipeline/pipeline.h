@@ -118,8 +118,15 @@ struct PipelineOptions {
   // 0.788/0.580/0.792/0.831/1.743/1.761 mm, Chamfer 0.330/0.356/0.323/0.647/1.681/1.178 →
   // 0.328/0.355/0.317/0.462/1.137/0.512 mm (cao-1/2/3, bph-1/2, bph-sub). RGB-D keeps `slam`'s
   // (off: with the learned depth model its trajectories were worse).
+  // And targets within border_px working pixels of the other view's border have no confidence
+  // (slam::CorrespondenceOptions::border_px; `slam`'s 1 in RGB-D): the outer cells' flow is what
+  // falls short of the motion (slam/README.md). SLAM's benchmark, RGB, with the cell correction,
+  // 1 → 8: 1.165/0.843/0.693/2.283/4.006 → 1.012/0.835/0.709/1.791/3.554% of the path (4 and 12
+  // on cao1: 1.063, 1.125); `perseus bench --modes rgb`, trajectory ATE
+  // 0.788/0.580/0.792/0.831/1.743/1.761 → 0.622/0.597/0.711/1.002/1.934/1.616 mm (README).
   struct RgbModeSlam {
     bool cell_mean_correction = true;
+    double border_px = 8.0;
   } slam_in_rgb_mode;
   // The SLAM options a run in `mode` uses.
   slam::SlamOptions SlamOptionsFor(SlamMode mode) const;

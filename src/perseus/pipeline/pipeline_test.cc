@@ -344,13 +344,17 @@ TEST(PipelineOptions, RgbModeMapsWithItsOwnParallaxAndNoVisibilityTest) {
   EXPECT_EQ(rgb.output_stride, 3);
 }
 
-// RGB mode's SLAM corrects each cell's mean target (slam_in_rgb_mode); RGB-D keeps `slam`'s.
+// RGB mode's SLAM corrects each cell's mean target and keeps wider of the other view's border
+// (slam_in_rgb_mode); RGB-D keeps `slam`'s.
 TEST(PipelineOptions, RgbModeSlamCorrectsTheCellMeans) {
   PipelineOptions o;
   o.slam.window = 17;
   EXPECT_FALSE(o.SlamOptionsFor(SlamMode::kRgbd).correspondence.cell_mean_correction);
+  EXPECT_DOUBLE_EQ(o.SlamOptionsFor(SlamMode::kRgbd).correspondence.border_px,
+                   o.slam.correspondence.border_px);
   const slam::SlamOptions rgb = o.SlamOptionsFor(SlamMode::kRgb);
   EXPECT_TRUE(rgb.correspondence.cell_mean_correction);
+  EXPECT_DOUBLE_EQ(rgb.correspondence.border_px, 8.0);
   EXPECT_EQ(rgb.window, 17);
   o.slam.correspondence.cell_mean_correction = true;
   o.slam_in_rgb_mode.cell_mean_correction = false;
@@ -369,7 +373,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
       "       measured_dark_level: 4, measured_prior_scale_freedom: 0.25,\n"
       "       backend_proximity_distance: 40,\n"
       "       backend_edges_per_keyframe: 12, backend_rounds: 5, updates_per_keyframe: 3,\n"
-      "       finish_threads: 1, frontend_threads: 1, cell_mean_correction_in_rgb_mode: false}\n"
+      "       finish_threads: 1, frontend_threads: 1, cell_mean_correction_in_rgb_mode: false,\n"
+      "       border_px: 2, border_px_in_rgb_mode: 6}\n"
       "map: {min_parallax_deg: 2.0, visibility_neighbours: 4,\n"
       "     occlusion_test_depth_over_median: 0, min_parallax_deg_in_rgb_mode: 3.5}\n"
       "registration: {scale_drift: false, scale_drift_knot_spacing_s: 3, robot_refinement: false,\n"
@@ -397,6 +402,8 @@ TEST(RunConfig, SetsTheOptionsItNamesAndLeavesTheRest) {
   EXPECT_EQ(o.slam.frontend_threads, 1);
   EXPECT_FALSE(o.slam_in_rgb_mode.cell_mean_correction);
   EXPECT_TRUE(defaults.slam_in_rgb_mode.cell_mean_correction);
+  EXPECT_DOUBLE_EQ(o.slam.correspondence.border_px, 2.0);
+  EXPECT_DOUBLE_EQ(o.slam_in_rgb_mode.border_px, 6.0);
   EXPECT_DOUBLE_EQ(o.map.min_parallax_deg, 2.0);
   EXPECT_EQ(o.map.visibility_neighbours, 4);
   EXPECT_DOUBLE_EQ(o.map.occlusion_test_depth_over_median, 0.0);
