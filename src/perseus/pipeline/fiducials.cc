@@ -44,17 +44,21 @@ std::vector<Fiducial> ReadFiducials(const std::string& path) {
 
 namespace {
 
-// The reconstructed position of a CT point in the map's frame: the mean over the keyframes that
-// see it, weighted by 1 / depth² (a depth's error grows with the distance — in proportion for a
-// learned prior, with its square for triangulation — so a mark seen up close and the same mark
-// seen far down the lumen are not worth the same); false if no keyframe sees it.
-// With `true_depth` each view's point is placed at the true depth of the mark instead (the
-// weights and the views are the same).
-bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
-            const Trajectory& ct_from_cam, bool true_depth, Vec3* p_map, int* count) {
-  Vec3 sum = Vec3::Zero();
+// Where a CT point is in the map's frame, as the run reconstructs it: the mean over the keyframes
+// that see it, weighted by 1 / depth² (a depth's error grows with the distance — in proportion
+// for a learned prior, with its square for triangulation — so a mark seen up close and the same
+// mark seen far down the lumen are not worth the same); and, from the same views and weights,
+// where it would be with the true depth at its pixels.
+struct Located {
+  int views = 0;  // 0: no keyframe sees the point
+  Vec3 p_map = Vec3::Zero();
+  Vec3 p_map_true_depth = Vec3::Zero();
+};
+
+Located Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
+               const Trajectory& ct_from_cam) {
+  Located out;
   double weight = 0;
-  *count = 0;
   for (const eval::KeyframeView& v : views) {
     if (v.depth.empty()) continue;
     const auto gt = ct_from_cam.At(v.t_ns);
@@ -70,16 +74,18 @@ bool Locate(const Vec3& p_ct, const std::vector<eval::KeyframeView>& views,
     if (!(d > 0)) continue;
     // Visible and reconstructed at about the right depth (an occluded mark would be far off).
     if (std::abs(d - p_cam.z()) > 0.25 * p_cam.z()) continue;
-    const double z = true_depth ? p_cam.z() : d;
-    const Vec3 local(z * (u - c.cx()) / c.fx(), z * (w - c.cy()) / c.fy(), z);
+    const Vec3 ray((u - c.cx()) / c.fx(), (w - c.cy()) / c.fy(), 1.0);
     const double wd = 1.0 / (static_cast<double>(d) * d);
-    sum += wd * (v.world_from_cam * local);
+    out.p_map += wd * (v.world_from_cam * (d * ray));
+    out.p_map_true_depth += wd * (v.world_from_cam * (p_cam.z() * ray));
     weight += wd;
-    ++*count;
+    ++out.views;
   }
-  if (*count == 0) return false;
-  *p_map = sum / weight;
-  return true;
+  if (out.views > 0) {
+    out.p_map /= weight;
+    out.p_map_true_depth /= weight;
+  }
+  return out;
 }
 
 }  // namespace
@@ -90,36 +96,34 @@ FiducialScale MeasureFiducialScale(const std::string& run_dir,
   const std::vector<eval::KeyframeView> views =
       eval::ReadKeyframeViews(run_dir + "/keyframes", run_dir + "/masks");
   FiducialScale out;
-  std::vector<double> ratios;
-  double sum_err = 0, sum_true_depth = 0;
+  std::vector<double> ratios, ratios_true_depth;
   for (const Fiducial& f : fiducials) {
     FiducialPair p;
     p.id = f.id;
     p.true_mm = f.distance_mm;
-    Vec3 a, b, at, bt;
-    int unused = 0;
-    const bool ha = Locate(f.a_ct, views, ct_from_cam, false, &a, &p.views_a);
-    const bool hb = Locate(f.b_ct, views, ct_from_cam, false, &b, &p.views_b);
-    if (ha && hb) {
-      Locate(f.a_ct, views, ct_from_cam, true, &at, &unused);
-      Locate(f.b_ct, views, ct_from_cam, true, &bt, &unused);
-      p.estimated_mm = (a - b).norm();
-      p.estimated_true_depth_mm = (at - bt).norm();
-      const double r = p.estimated_mm / p.true_mm;
-      ratios.push_back(r);
-      sum_err += std::abs(r - 1.0);
-      sum_true_depth += p.estimated_true_depth_mm / p.true_mm;
+    const Located a = Locate(f.a_ct, views, ct_from_cam);
+    const Located b = Locate(f.b_ct, views, ct_from_cam);
+    p.views_a = a.views;
+    p.views_b = b.views;
+    if (a.views > 0 && b.views > 0) {
+      p.estimated_mm = (a.p_map - b.p_map).norm();
+      p.estimated_true_depth_mm = (a.p_map_true_depth - b.p_map_true_depth).norm();
+      ratios.push_back(p.estimated_mm / p.true_mm);
+      ratios_true_depth.push_back(p.estimated_true_depth_mm / p.true_mm);
     }
     out.pairs.push_back(p);
   }
   out.measured = static_cast<int>(ratios.size());
-  if (out.measured > 0) {
-    double sum = 0;
-    for (double r : ratios) sum += r;
-    out.mean_ratio = sum / out.measured;
-    out.mean_abs_error_pct = 100.0 * sum_err / out.measured;
-    out.mean_ratio_true_depth = sum_true_depth / out.measured;
+  if (out.measured == 0) return out;
+  double sum = 0, sum_err = 0, sum_true_depth = 0;
+  for (int i = 0; i < out.measured; ++i) {
+    sum += ratios[i];
+    sum_err += std::abs(ratios[i] - 1.0);
+    sum_true_depth += ratios_true_depth[i];
   }
+  out.mean_ratio = sum / out.measured;
+  out.mean_abs_error_pct = 100.0 * sum_err / out.measured;
+  out.mean_ratio_true_depth = sum_true_depth / out.measured;
   if (out.measured > 1) {
     double ss = 0;
     for (double r : ratios) ss += (r - out.mean_ratio) * (r - out.mean_ratio);
