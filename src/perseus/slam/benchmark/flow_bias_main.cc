@@ -9,6 +9,7 @@
 // how the short trajectory of slam/README.md was traced to the light moving with the camera.
 //
 //   perseus_slam_flow_bias DATA [GAP=10] [STEP=20] [key=value ...]
+//   (a negative GAP: pairs back in time, the frame later than the one it is matched against)
 //   keys: sigma (flow_normalization_sigma), preset (dis_preset), falloff_gamma
 //         (light_falloff_gamma, 0 = off), work_stride (working pixels per grid pixel),
 //         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px)
@@ -110,7 +111,8 @@ int Run(int argc, char** argv) {
   std::printf("| pair | true |t| mm | targets | BA | rotation error ° | confident |\n");
   std::printf("|---|---:|---:|---:|---:|---:|\n");
   const int n = static_cast<int>(gt.size());
-  for (int i = 0; i + gap < n; i += step) {
+  // A negative gap measures the edges back in time (i later than j).
+  for (int i = std::max(0, -gap); i + gap < n; i += step) {
     const int j = i + gap;
     const Preprocessor::Frame fi = pre.Process(cv::imread(data + "/rgb/" + FrameName(i, "png")));
     const Preprocessor::Frame fj = pre.Process(cv::imread(data + "/rgb/" + FrameName(j, "png")));
