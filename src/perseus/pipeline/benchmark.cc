@@ -311,7 +311,7 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
   });
   add_reg("  standard error over the pairs (%)", [](const BenchRun& r) {
     return r.fiducials && r.fiducials->measured > 1
-               ? Fmt(100.0 * r.fiducials->ratio_standard_error, 2)
+               ? Fmt(100.0 * r.fiducials->ratio_standard_error(), 2)
                : std::string("—");
   });
   add_reg("  with the true depth at the marks (%)", [](const BenchRun& r) {
@@ -395,7 +395,7 @@ std::string FormatBenchJson(const std::vector<BenchRun>& runs) {
         e["fiducial_scale_ratio"] = r.fiducials->mean_ratio;
         e["fiducial_pairs_measured"] = r.fiducials->measured;
         e["fiducial_ratio_sd"] = r.fiducials->ratio_sd;
-        e["fiducial_ratio_standard_error"] = r.fiducials->ratio_standard_error;
+        e["fiducial_ratio_standard_error"] = r.fiducials->ratio_standard_error();
         e["fiducial_scale_ratio_true_depth"] = r.fiducials->mean_ratio_true_depth;
         nlohmann::json pairs = nlohmann::json::array();
         for (const FiducialPair& p : r.fiducials->pairs)

@@ -67,8 +67,7 @@ TEST(BenchTables, TheFiducialScaleComesWithItsSpreadAndTheTrueDepthsRatio) {
   f.pairs = {{1, 10.0, 10.3, 10.01, 4, 5}, {2, 20.0, 19.9, 20.02, 3, 3}};
   f.measured = 2;
   f.mean_ratio = 1.0125;
-  f.ratio_sd = 0.0247;
-  f.ratio_standard_error = 0.0175;
+  f.ratio_sd = 0.0247;  // standard error 0.0247 / √2 = 0.0175
   f.mean_ratio_true_depth = 1.001;
   run.fiducials = f;
   const std::string t = FormatBenchTables({run});
@@ -77,7 +76,7 @@ TEST(BenchTables, TheFiducialScaleComesWithItsSpreadAndTheTrueDepthsRatio) {
   EXPECT_THAT(
       t, ::testing::ContainsRegex("with the true depth at the marks \\(%\\) +\\| +100.10 \\|"));
   const auto j = nlohmann::json::parse(FormatBenchJson({run}));
-  EXPECT_DOUBLE_EQ(j[0]["fiducial_ratio_standard_error"], 0.0175);
+  EXPECT_NEAR(j[0]["fiducial_ratio_standard_error"], 0.0175, 1e-4);
   EXPECT_DOUBLE_EQ(j[0]["fiducial_scale_ratio_true_depth"], 1.001);
   ASSERT_EQ(j[0]["fiducial_pairs"].size(), 2u);
   EXPECT_DOUBLE_EQ(j[0]["fiducial_pairs"][1]["estimated_mm"], 19.9);

@@ -128,7 +128,6 @@ FiducialScale MeasureFiducialScale(const std::string& run_dir,
     double ss = 0;
     for (double r : ratios) ss += (r - out.mean_ratio) * (r - out.mean_ratio);
     out.ratio_sd = std::sqrt(ss / (out.measured - 1));
-    out.ratio_standard_error = out.ratio_sd / std::sqrt(static_cast<double>(out.measured));
   }
   return out;
 }

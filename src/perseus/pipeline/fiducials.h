@@ -18,6 +18,7 @@
 // what it says for a map in millimetres (a registered or RGB-D run's).
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -49,10 +50,12 @@ struct FiducialScale {
   int measured = 0;       // pairs with both marks seen
   double mean_ratio = 0;  // mean of estimated / true over measured pairs
   double mean_abs_error_pct = 0;
-  // Sample standard deviation of the pairs' ratios and the standard error of their mean
-  // (sd / √measured); 0 with fewer than two pairs.
+  // Sample standard deviation of the pairs' ratios; 0 with fewer than two pairs.
   double ratio_sd = 0;
-  double ratio_standard_error = 0;
+  // The standard error of mean_ratio, ratio_sd / √measured (0 with fewer than two pairs).
+  double ratio_standard_error() const {
+    return measured > 1 ? ratio_sd / std::sqrt(static_cast<double>(measured)) : 0.0;
+  }
   // mean_ratio with the marks at their true depth (FiducialPair::estimated_true_depth_mm).
   double mean_ratio_true_depth = 0;
 };

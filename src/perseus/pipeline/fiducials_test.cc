@@ -77,7 +77,7 @@ TEST_F(FiducialScaleTest, MeasuresTheMapsScaleFromExactDepth) {
   // between two marks that one view sees comes from its depth.
   EXPECT_NEAR(s.mean_ratio_true_depth, 1.0, 1e-4);
   EXPECT_EQ(s.ratio_sd, 0.0);  // one pair: no spread to speak of
-  EXPECT_EQ(s.ratio_standard_error, 0.0);
+  EXPECT_EQ(s.ratio_standard_error(), 0.0);
 }
 
 // A depth 10% short everywhere shrinks the measured distance by 10%; with the true depth at the
@@ -104,7 +104,7 @@ TEST_F(FiducialScaleTest, ReportsTheSpreadOverThePairs) {
   EXPECT_NEAR(s.pairs[1].estimated_mm / s.pairs[1].true_mm, r2, 1e-3);
   EXPECT_NEAR(s.mean_ratio, (r1 + r2) / 2, 1e-3);
   EXPECT_NEAR(s.ratio_sd, (r1 - r2) / std::sqrt(2.0), 1e-3);
-  EXPECT_NEAR(s.ratio_standard_error, (r1 - r2) / 2, 1e-3);
+  EXPECT_NEAR(s.ratio_standard_error(), (r1 - r2) / 2, 1e-3);
   EXPECT_NEAR(s.mean_ratio_true_depth, 1.0, 1e-4);
 }
 
