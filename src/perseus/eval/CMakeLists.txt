@@ -1,12 +1,13 @@
 perseus_module(NAME eval
   SRCS surface_metrics.cc trajectory_metrics.cc segmentation_precision.cc placement.cc timing.cc
-       heatmap.cc keyframe_views_io.cc evaluate.cc
+       heatmap.cc keyframe_views_io.cc surface_in_view.cc evaluate.cc
   DEPS perseus::registration perseus::io perseus::camera perseus::geometry opencv_core
   PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs yaml-cpp)
 
 perseus_test(NAME eval
   SRCS surface_metrics_test.cc trajectory_metrics_test.cc segmentation_precision_test.cc
        placement_test.cc timing_test.cc evaluate_test.cc
+       surface_in_view_test.cc
   DEPS perseus::eval opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
 perseus_benchmark(SRCS eval_benchmark.cc DEPS perseus::eval)
 # On the simulator's ground truth (needs the sim module, layer 4; tests may link it).

@@ -60,6 +60,41 @@ Reference LoadReference(const ReferenceInputs& in) {
   return r;
 }
 
+namespace {
+
+// The keyframes placed in the CT frame as the map is; what they see of the CT (and of its target)
+// and how much of that the map covers.
+SurfaceInView MeasureSurfaceInView(const std::vector<KeyframeView>& keyframes,
+                                   const Sim3& ct_from_map, const Reference& ref,
+                                   const std::vector<uint8_t>& ct_covered,
+                                   const std::vector<uint8_t>& target_covered,
+                                   const SurfaceInViewOptions& options) {
+  std::vector<CameraView> views;
+  for (const KeyframeView& k : keyframes)
+    views.push_back({k.camera, ct_from_map.TransformPose(k.world_from_cam)});
+  SurfaceInView out;
+  out.keyframes = static_cast<int>(views.size());
+  auto share_and_coverage = [&](const PointCloud& ct, const std::vector<uint8_t>& covered,
+                                size_t* in_view, double* share, double* coverage) {
+    const std::vector<uint8_t> seen = CtPointsInView(ct, views, options);
+    size_t n = 0, both = 0;
+    for (size_t i = 0; i < seen.size(); ++i) {
+      n += seen[i];
+      both += seen[i] && i < covered.size() && covered[i];
+    }
+    if (in_view) *in_view = n;
+    *share = ct.empty() ? 0.0 : static_cast<double>(n) / ct.size();
+    *coverage = n == 0 ? 0.0 : static_cast<double>(both) / n;
+  };
+  share_and_coverage(ref.ct, ct_covered, &out.ct_points, &out.share, &out.coverage);
+  if (ref.ct_target && !target_covered.empty())
+    share_and_coverage(*ref.ct_target, target_covered, nullptr, &out.target_share,
+                       &out.target_coverage);
+  return out;
+}
+
+}  // namespace
+
 RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
                           const EvaluateOptions& options) {
   PERSEUS_CHECK(options.Check(), "evaluation: invalid options");
@@ -151,7 +186,8 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
   // Reconstruction metrics and the heat map.
   const PointCloud map = TransformCloud(ct_from_map, map_raw);
   std::vector<float> distances;
-  ev.map = ComputeSurfaceMetrics(map, ref.ct, options.surface, &distances, "map");
+  std::vector<uint8_t> ct_covered, target_covered;
+  ev.map = ComputeSurfaceMetrics(map, ref.ct, options.surface, &distances, "map", &ct_covered);
   for (const auto& w : ev.map->warnings) ev.warnings.push_back(w);
   if (!options.out_dir.empty()) {
     EnsureWritableDirectory(options.out_dir);
@@ -168,19 +204,21 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
   if (target_raw) {
     if (ref.ct_target) {
       ev.target = ComputeSurfaceMetrics(TransformCloud(ct_from_map, *target_raw), *ref.ct_target,
-                                        options.surface, nullptr, "target");
+                                        options.surface, nullptr, "target", &target_covered);
       for (const auto& w : ev.target->warnings) ev.warnings.push_back(w);
     } else {
       warn("a target cloud but no CT target: target metrics skipped");
     }
   }
 
-  // Segmentation precision, in the map's own frame (that of the keyframe poses).
   if (!run.keyframes_dir.empty()) {
+    const std::vector<KeyframeView> views = ReadKeyframeViews(run.keyframes_dir, run.masks_dir);
+    ev.in_view =
+        MeasureSurfaceInView(views, ct_from_map, ref, ct_covered, target_covered, options.in_view);
+    // Segmentation precision, in the map's own frame (that of the keyframe poses).
     if (!target_raw) {
       warn("keyframes but no target cloud: segmentation precision skipped");
     } else {
-      const auto views = ReadKeyframeViews(run.keyframes_dir, run.masks_dir);
       ev.segmentation = ComputeSegmentationPrecision(*target_raw, views, options.segmentation);
     }
   }
@@ -235,6 +273,13 @@ std::string FormatTable(const std::vector<RunEvaluation>& runs) {
                       return std::to_string(m.num_points);
                     })});
   }
+  rows.push_back({"Surface in view of the keyframes (%)", [](const RunEvaluation& r) {
+                    return r.in_view ? Fixed(100 * r.in_view->share, 1) : "–";
+                  }});
+  rows.push_back({fmt::format("Coverage of the surface in view (% within {:g} mm)", threshold),
+                  [](const RunEvaluation& r) {
+                    return r.in_view ? Fixed(100 * r.in_view->coverage, 1) : "–";
+                  }});
   rows.push_back({"Segmentation precision (%)", [](const RunEvaluation& r) {
                     return r.segmentation ? Fixed(100 * r.segmentation->precision, 2) : "–";
                   }});
@@ -338,6 +383,15 @@ std::string FormatJson(const std::vector<RunEvaluation>& runs, const EvaluateOpt
     }
     if (r.map) j["map"] = SurfaceJson(*r.map);
     if (r.target) j["target"] = SurfaceJson(*r.target);
+    if (r.in_view) {
+      const SurfaceInView& v = *r.in_view;
+      j["in_view"] = {{"keyframes", v.keyframes},
+                      {"ct_points", v.ct_points},
+                      {"share", v.share},
+                      {"coverage", v.coverage},
+                      {"target_share", v.target_share},
+                      {"target_coverage", v.target_coverage}};
+    }
     if (r.segmentation) {
       const auto& s = *r.segmentation;
       nlohmann::json per = nlohmann::json::array();

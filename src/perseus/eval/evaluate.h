@@ -9,6 +9,7 @@
 
 #include "perseus/eval/heatmap.h"
 #include "perseus/eval/segmentation_precision.h"
+#include "perseus/eval/surface_in_view.h"
 #include "perseus/eval/surface_metrics.h"
 #include "perseus/eval/timing.h"
 #include "perseus/eval/trajectory_metrics.h"
@@ -60,12 +61,24 @@ struct EvaluateOptions {
   bool invert_registration = false;
   IcpOptions icp;
   SurfaceMetricsOptions surface;
+  SurfaceInViewOptions in_view;
   SegmentationPrecisionOptions segmentation;
   TrajectoryMetricsOptions trajectory;
   HeatmapOptions heatmap;
   // Folder for the per-run heat maps (<name>_heatmap.ply / .png); empty: none written.
   std::string out_dir;
   bool Check() const;
+};
+
+// The CT surface the run's keyframes had in view (surface_in_view.h), their poses placed in the
+// CT frame as the map is, and the map's coverage of it.
+struct SurfaceInView {
+  int keyframes = 0;
+  size_t ct_points = 0;     // CT points in view of at least one keyframe
+  double share = 0;         // of all CT points, 0..1
+  double coverage = 0;      // share of those with a map point within the coverage threshold
+  double target_share = 0;  // the same for the CT target (0 without one)
+  double target_coverage = 0;
 };
 
 struct RunEvaluation {
@@ -75,6 +88,7 @@ struct RunEvaluation {
   std::optional<IcpResult> icp;
   std::optional<SurfaceMetrics> map;
   std::optional<SurfaceMetrics> target;
+  std::optional<SurfaceInView> in_view;  // with keyframes
   std::optional<SegmentationPrecision> segmentation;
   std::optional<TrajectoryMetrics> trajectory;
   std::optional<TimingSummary> timing;

@@ -171,6 +171,19 @@ TEST(Evaluate, SegmentationPrecisionFromTheRunsKeyframes) {
   ASSERT_EQ(ev.segmentation->per_keyframe.size(), 2u);
   EXPECT_DOUBLE_EQ(ev.segmentation->per_keyframe[0].precision(), 1.0);
   EXPECT_NE(FormatTable({ev}).find("50.00"), std::string::npos) << FormatTable({ev});
+  // Both keyframes look at the tube from one side: they see about the near half of its wall, all
+  // of which the map (the CT resampled) covers.
+  ASSERT_TRUE(ev.in_view.has_value());
+  EXPECT_EQ(ev.in_view->keyframes, 2);
+  EXPECT_GT(ev.in_view->share, 0.35);
+  EXPECT_LT(ev.in_view->share, 0.55);
+  EXPECT_GT(ev.in_view->coverage, 0.99);
+  EXPECT_GT(ev.in_view->target_share, 0.0);
+  EXPECT_NE(FormatTable({ev}).find("Surface in view of the keyframes"), std::string::npos);
+  EXPECT_DOUBLE_EQ(
+      nlohmann::json::parse(FormatJson({ev}, EvaluateOptions()))["runs"][0]["in_view"]["share"]
+          .get<double>(),
+      ev.in_view->share);
 }
 
 TEST(Evaluate, IcpRecoversFromARoughRegistration) {

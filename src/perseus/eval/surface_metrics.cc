@@ -9,7 +9,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
-#include <tbb/parallel_reduce.h>
 #include <Eigen/Geometry>
 
 #include "perseus/registration/point_index.h"
@@ -46,7 +45,8 @@ std::string CheckScalesAgree(const PointCloud& a, const std::string& a_name, con
 
 SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const PointCloud& ct,
                                      const SurfaceMetricsOptions& options,
-                                     std::vector<float>* distances, const std::string& what) {
+                                     std::vector<float>* distances, const std::string& what,
+                                     std::vector<uint8_t>* ct_covered) {
   PERSEUS_CHECK(options.Check(), "surface metrics: invalid options");
   PERSEUS_CHECK(!reconstruction.empty(), "{}: the cloud is empty (no points to evaluate)", what);
   PERSEUS_CHECK(!ct.empty(), "{}: the CT reference cloud is empty", what);
@@ -120,14 +120,13 @@ SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const Poi
   // Coverage: CT → reconstruction, a ball query that stops at the first point found.
   const float radius = static_cast<float>(options.coverage_threshold_mm);
   const std::vector<uint32_t> ct_order = SpatialOrder(ct.points);
-  const size_t covered = tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, ct.size(), 4096), size_t{0},
-      [&](const tbb::blocked_range<size_t>& r, size_t acc) {
+  std::vector<uint8_t> covered_flags(ct.size(), 0);
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, ct.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k != r.end(); ++k)
-          acc += rec_index.AnyWithin(ct.points[ct_order[k]], radius);
-        return acc;
-      },
-      [](size_t a, size_t b) { return a + b; });
+          covered_flags[ct_order[k]] = rec_index.AnyWithin(ct.points[ct_order[k]], radius);
+      });
+  const size_t covered = std::count(covered_flags.begin(), covered_flags.end(), uint8_t{1});
   m.coverage = static_cast<double>(covered) / ct.size();
 
   if (m.coverage == 0.0) {
@@ -138,6 +137,7 @@ SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const Poi
   }
   for (const auto& w : m.warnings) PERSEUS_LOG_WARN("{}", w);
   if (distances) *distances = std::move(d);
+  if (ct_covered) *ct_covered = std::move(covered_flags);
   return m;
 }
 

@@ -50,11 +50,13 @@ struct SurfaceMetrics {
 
 // Computes the metrics of `reconstruction` against `ct`. Throws InputError naming `what` (e.g.
 // "map" or "target") when a cloud is empty. `distances`, when given, receives the closest-point
-// distance of every reconstructed point (mm), for heat-map colouring.
+// distance of every reconstructed point (mm), for heat-map colouring; `ct_covered`, per CT
+// point, 1 where it counts as covered.
 SurfaceMetrics ComputeSurfaceMetrics(const PointCloud& reconstruction, const PointCloud& ct,
                                      const SurfaceMetricsOptions& options = {},
                                      std::vector<float>* distances = nullptr,
-                                     const std::string& what = "reconstruction");
+                                     const std::string& what = "reconstruction",
+                                     std::vector<uint8_t>* ct_covered = nullptr);
 
 // A warning when the bounding-box diagonals of `a` and `b` differ by more than `factor`
 // (likely different units, or a placement with the wrong scale); empty when they agree.

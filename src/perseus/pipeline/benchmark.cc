@@ -268,6 +268,15 @@ std::string FormatBenchTables(const std::vector<BenchRun>& runs) {
   add("coverage within 1 mm (%)", [&](const BenchRun& r) {
     return opt(map(r), [](auto& m) { return Fmt(100.0 * m.coverage, 1); });
   });
+  auto in_view = [](const BenchRun& r) -> const eval::SurfaceInView* {
+    return r.evaluation && r.evaluation->in_view ? &*r.evaluation->in_view : nullptr;
+  };
+  add("  surface in view of the keyframes (%)", [&](const BenchRun& r) {
+    return opt(in_view(r), [](auto& v) { return Fmt(100.0 * v.share, 1); });
+  });
+  add("  coverage of the surface in view (%)", [&](const BenchRun& r) {
+    return opt(in_view(r), [](auto& v) { return Fmt(100.0 * v.coverage, 1); });
+  });
   add("points", [&](const BenchRun& r) { return fmt::format("{}", r.summary.points); });
   add("target Chamfer (mm)", [&](const BenchRun& r) {
     return opt(target(r), [](auto& m) { return Fmt(m.chamfer_mm, 3); });
