@@ -3,6 +3,7 @@
 #include <cctype>
 #include <filesystem>
 #include <functional>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <Eigen/SVD>
@@ -74,22 +75,21 @@ SurfaceInView MeasureSurfaceInView(const std::vector<KeyframeView>& keyframes,
     views.push_back({k.camera, ct_from_map.TransformPose(k.world_from_cam)});
   SurfaceInView out;
   out.keyframes = static_cast<int>(views.size());
-  auto share_and_coverage = [&](const PointCloud& ct, const std::vector<uint8_t>& covered,
-                                size_t* in_view, double* share, double* coverage) {
+  // The share of `ct` in view and the share of that which `covered` flags.
+  auto share_and_coverage = [&](const PointCloud& ct, const std::vector<uint8_t>& covered) {
     const std::vector<uint8_t> seen = CtPointsInView(ct, views, options);
     size_t n = 0, both = 0;
     for (size_t i = 0; i < seen.size(); ++i) {
       n += seen[i];
-      both += seen[i] && i < covered.size() && covered[i];
+      both += seen[i] & covered[i];
     }
-    if (in_view) *in_view = n;
-    *share = ct.empty() ? 0.0 : static_cast<double>(n) / ct.size();
-    *coverage = n == 0 ? 0.0 : static_cast<double>(both) / n;
+    return std::make_tuple(n, ct.empty() ? 0.0 : static_cast<double>(n) / ct.size(),
+                           n == 0 ? 0.0 : static_cast<double>(both) / n);
   };
-  share_and_coverage(ref.ct, ct_covered, &out.ct_points, &out.share, &out.coverage);
+  std::tie(out.ct_points, out.share, out.coverage) = share_and_coverage(ref.ct, ct_covered);
   if (ref.ct_target && !target_covered.empty())
-    share_and_coverage(*ref.ct_target, target_covered, nullptr, &out.target_share,
-                       &out.target_coverage);
+    std::tie(std::ignore, out.target_share, out.target_coverage) =
+        share_and_coverage(*ref.ct_target, target_covered);
   return out;
 }
 

@@ -7,11 +7,12 @@
 // over the surface in view (covered and in view, over in view).
 //
 // Occlusion is tested against a z-buffer of the CT points themselves: each point is drawn as a
-// disc whose radius is the CT's point spacing projected at its depth, so a sampled surface hides
-// what lies behind it without a mesh. A point is in view when its depth is within
-// `depth_tolerance` (relative) plus one point spacing of the nearest surface at its pixel. The
-// discs overhang a silhouette by about their radius (0.75 point spacing plus one z-buffer
-// pixel), so what lies just behind an edge counts as hidden: the share in view errs low.
+// small disc of the surface (a surfel, radius 0.75 × (point spacing + one z-buffer pixel)) in
+// its tangent plane where the CT has normals, else facing the camera, so a sampled surface hides
+// what lies behind it without a mesh and a wall seen at a grazing angle does not hide itself. A
+// point is in view when its own surface at its pixel is within `depth_tolerance` (relative) plus
+// one point spacing of the nearest surface there. The discs overhang a silhouette by about their
+// radius, so what lies just behind an edge counts as hidden: the share in view errs low.
 //
 //   std::vector<CameraView> views = ...;  // per keyframe: rectified camera, ct_from_cam
 //   std::vector<uint8_t> in_view = CtPointsInView(ct, views);
@@ -32,8 +33,8 @@ struct CameraView {
 };
 
 struct SurfaceInViewOptions {
-  // A point is hidden when the nearest surface at its pixel is nearer than
-  // z / (1 + depth_tolerance) − spacing.
+  // A point at depth z is hidden when the nearest surface at its pixel is nearer than
+  // (z − spacing) / (1 + depth_tolerance).
   double depth_tolerance = 0.03;
   // The z-buffer's resolution as a share of the camera's (0.5: half the width and height).
   double zbuffer_resolution = 0.5;
