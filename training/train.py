@@ -27,11 +27,22 @@ from model_card import IMAGENET_MEAN, IMAGENET_STD, write_card
 from perseus_nets import UNet, export
 
 TASKS = {
-    "seg-cao": dict(kind="cao", classes=[("background", [0, 0, 0]), ("tumour", [255, 60, 60])]),
-    "seg-bph": dict(kind="bph", classes=[("background", [0, 0, 0]), ("left_lobe", [60, 200, 255]),
+    "seg-cao": dict(kind="cao", name="perseus_seg_cao", classes=[("background", [0, 0, 0]), ("tumour", [255, 60, 60])]),
+    "seg-bph": dict(kind="bph", name="perseus_seg_bph", classes=[("background", [0, 0, 0]), ("left_lobe", [60, 200, 255]),
                                          ("right_lobe", [255, 200, 60]),
                                          ("median_lobe", [200, 60, 255])]),
-    "depth": dict(kind=None),
+    # One depth model for both phantoms in air (it also learns from submerged sets when the data
+    # has any), and one for the submerged BPH phantom only, trained on frames as the in-water
+    # calibration rectifies them (card input.focal_px is then the in-water focal length).
+    "depth": dict(kind=None, train=r"^(cao|bph|bph_sub)_\d+$", test=r"^test_(cao|bph)_(sub_)?\d+$",
+                  focal_sets=r"^(cao|bph)_\d+$", name="perseus_depth",
+                  description="PERSEUS demo metric depth (mm, z in the rectified camera) for the CAO "
+                              "and BPH phantoms (simulator-trained)"),
+    "depth-water": dict(kind=None, train=r"^bph_sub_\d+$", test=r"^test_bph_sub_\d+$",
+                        focal_sets=r"^bph_sub_\d+$", name="perseus_depth_water",
+                        description="PERSEUS demo metric depth (mm, z in the rectified camera) for "
+                                    "the BPH phantom under water, through the in-water calibration "
+                                    "(simulator-trained)"),
 }
 MAX_DEPTH_MM = 200.0
 
@@ -66,10 +77,11 @@ def canonical_view(img, zoom):
     return out, m
 
 
-def training_focal_px(data, size):
+def training_focal_px(data, size, sets_re):
     """The depth model's training focal length at network size: the mean rectified fx of the
-    in-air training sets (card input.focal_px; frames from another camera are resampled to it)."""
-    dirs = list_sets(data, r"^(cao|bph)_\d+$")
+    training sets that `sets_re` names (the in-air ones for the in-air model; card
+    input.focal_px; frames from another camera are resampled to it)."""
+    dirs = list_sets(data, sets_re)
     full = cv2.imread(os.path.join(dirs[0], "valid.png"), cv2.IMREAD_UNCHANGED).shape[1]
     return round(float(np.mean([rectified_focal(d) for d in dirs])) * size / full, 2)
 
@@ -184,7 +196,7 @@ def evaluate_onnx(onnx_path, task, sets, size, k=None, focal_px=None):
     results = {}
     for name, (data, valid, fx) in sets.items():
         zoom = focal_px * data["img_full"].shape[2] / size / fx if focal_px and fx else 1.0
-        canonical = task == "depth" and abs(zoom - 1) > 0.02
+        canonical = task.startswith("depth") and abs(zoom - 1) > 0.02
         log_ratios = []
         inter = np.zeros(k or 1)
         union = np.zeros(k or 1)
@@ -271,13 +283,12 @@ def main():
 
     # Depth also trains on submerged BPH sets (bph_sub_<seed>) when there are any: each frame as
     # it is and in its canonical view (canonical_training_set).
-    train_re = rf"^{kind}_\d+$" if kind else r"^(cao|bph|bph_sub)_\d+$"
+    train_re = rf"^{kind}_\d+$" if kind else spec["train"]
     train_dirs = list_sets(args.data, train_re)
-    test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
     if not train_dirs:
         raise SystemExit(f"no training folders ({train_re}) in {args.data}")
     print("train:", [os.path.basename(d) for d in train_dirs])
-    name = {"seg-cao": "perseus_seg_cao", "seg-bph": "perseus_seg_bph", "depth": "perseus_depth"}[args.task]
+    name = spec["name"]
     onnx_path = os.path.join(args.out, name + ".onnx")
     ts_path = os.path.join(args.out, name + ".pt")
     k = len(spec["classes"]) if kind else None
@@ -292,9 +303,11 @@ def main():
 
 def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts_path, k):
     train = [load_set(d, size, full=False)[0] for d in train_dirs]
+    # The in-air depth model sees submerged frames in their canonical view too (as perseus run
+    # shows it frames from another camera); the in-water one sees them only as they are.
     submerged = [d for d in train_dirs if re.match(r"^bph_sub_\d+$", os.path.basename(d))]
-    if submerged and not kind:
-        focal_px = training_focal_px(args.data, size)
+    if submerged and args.task == "depth":
+        focal_px = training_focal_px(args.data, size, spec["focal_sets"])
         train += [canonical_training_set(d, size, focal_px) for d in submerged]
         print(f"{len(submerged)} submerged sets, also in their canonical view (focal {focal_px} px)")
     img = np.concatenate([t["img"] for t in train])
@@ -359,8 +372,8 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
         "data": "perseus simulate (640x480, real difficulty, 5 fps) -> perseus_prepare_training_data "
                 "(default Preprocessor, 384x384)",
         "train_sets": [os.path.basename(d) for d in train_dirs],
-        "submerged_sets": "each frame as it is and in its canonical view" if any(
-            re.match(r"^bph_sub_\d+$", os.path.basename(d)) for d in train_dirs) else "none",
+        "submerged_sets": ("none" if not submerged else "each frame as it is and in its canonical view"
+                           if args.task == "depth" else "each frame as it is"),
         "train_frames": int(n),
         "steps": step,
         "train_seconds": round(train_s),
@@ -372,13 +385,13 @@ def train_model(args, spec, kind, size, channels, train_dirs, rng, onnx_path, ts
 
 
 def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, k):
-    test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else r"^test_(cao|bph)_(sub_)?\d+$"
+    test_re = rf"^test_{kind}_(sub_)?\d+$" if kind else spec["test"]
     test_dirs = list_sets(args.data, test_re)
     print("test: ", [os.path.basename(d) for d in test_dirs])
     tests = {os.path.basename(d): (*load_set(d, size), rectified_focal(d)) for d in test_dirs}
     # Depth: the training camera's focal length at the network input (the mean of the training
     # sets' rectified cameras), for frames from another camera (card input.focal_px).
-    focal_px = None if kind else training_focal_px(args.data, size)
+    focal_px = None if kind else training_focal_px(args.data, size, spec["focal_sets"])
     results = evaluate_onnx(onnx_path, args.task, tests, size, k, focal_px)
     print(json.dumps(results, indent=1))
     evaluation = {}
@@ -410,8 +423,7 @@ def evaluate_and_write_cards(args, spec, kind, size, name, onnx_path, training, 
             write_card(os.path.join(args.out, name + suffix + ".yaml"), task="depth",
                        output_kind="depth_mm", min_depth_mm=0.5, max_depth_mm=500.0,
                        focal_px=focal_px,
-                       description="PERSEUS demo metric depth (mm, z in the rectified camera) for "
-                                   "the CAO and BPH phantoms (simulator-trained)", **common)
+                       description=spec["description"], **common)
     print("wrote", os.path.join(args.out, name + ".yaml"))
 
 
