@@ -288,7 +288,9 @@ TEST_P(DemoModel, LoadsAndRunsOnAPreprocessedSizeFrame) {
 INSTANTIATE_TEST_SUITE_P(Committed, DemoModel,
                          ::testing::Values("perseus_seg_cao.yaml", "perseus_seg_cao_ts.yaml",
                                            "perseus_seg_bph.yaml", "perseus_seg_bph_ts.yaml",
-                                           "perseus_depth.yaml", "perseus_depth_ts.yaml"));
+                                           "perseus_depth.yaml", "perseus_depth_ts.yaml",
+                                           "perseus_depth_water.yaml",
+                                           "perseus_depth_water_ts.yaml"));
 
 }  // namespace
 }  // namespace perseus::models
