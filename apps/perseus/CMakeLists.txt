@@ -18,4 +18,8 @@ if(PERSEUS_BUILD_TESTS)
   add_test(NAME cli_bad_camera_file_fails COMMAND perseus camera info /nonexistent/camera.yaml)
   set_tests_properties(cli_bad_camera_file_fails PROPERTIES
     PASS_REGULAR_EXPRESSION "error: camera calibration: /nonexistent/camera.yaml does not exist")
+  add_test(NAME cli_demo_submerged_cao_fails
+    COMMAND perseus demo --phantom cao --submerged --out ${CMAKE_CURRENT_BINARY_DIR}/demo_sub_cao)
+  set_tests_properties(cli_demo_submerged_cao_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "error: demo: --submerged goes with --phantom bph")
 endif()

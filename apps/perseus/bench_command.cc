@@ -44,9 +44,10 @@ struct BenchArgs {
   std::string difficulty = "real";
   int frames = 0;
   bool threaded = true;
-  bool no_sfm = false;  // skip the SfM (COLMAP) column
-  int sfm_every = 0;    // > 0: overrides the bench's SfM frame step
-  std::string config;   // run configuration applied to every SLAM run
+  bool no_sfm = false;            // skip the SfM (COLMAP) column
+  int sfm_every = 0;              // > 0: overrides the bench's SfM frame step
+  std::string config;             // run configuration applied to every SLAM run
+  std::string depth_under_water;  // depth card of the submerged sequences (empty: the in-air one)
 };
 
 void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
@@ -62,6 +63,7 @@ pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
   o.out_dir = a.out;
   o.data_dir = a.data.empty() ? a.out + "/data" : a.data;
   o.models_dir = a.models;
+  o.depth_under_water = a.depth_under_water;
   o.difficulty = sim::ParseDifficulty(a.difficulty);
   o.frames_override = a.frames;
   o.modes = ParseModes(a.modes);
@@ -70,6 +72,13 @@ pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
   o.sfm = !a.no_sfm;
   if (a.sfm_every > 0) o.sfm_options.source.every = a.sfm_every;
   return o;
+}
+
+void AddDepthUnderWaterOption(CLI::App* cmd, BenchArgs* a) {
+  cmd->add_option("--depth-under-water", a->depth_under_water,
+                  "Depth model card for the submerged sequences' RGB-D runs, e.g. "
+                  "models/perseus_depth_water.yaml (default: the in-air perseus_depth.yaml)")
+      ->check(CLI::ExistingFile);
 }
 
 }  // namespace
@@ -92,6 +101,7 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--sfm-every", a->sfm_every, "SfM: use every N-th frame (default 5)");
   cmd->add_option("--config", a->config,
                   "Run configuration YAML applied to every SLAM run (as for run --config)");
+  AddDepthUnderWaterOption(cmd, a.get());
   cmd->callback([a] {
     pipeline::BenchOptions o = CommonOptions(*a);
     if (!a->sequences.empty()) {
@@ -121,18 +131,26 @@ void AddDemoCommand(CLI::App& app) {
   a->frames = 300;
   a->no_sfm = true;  // the demo shows the pipeline; `perseus bench` has the SfM column
   auto phantom = std::make_shared<std::string>("cao");
+  auto submerged = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "demo", "Render a phantom, run the full pipeline on it, evaluate against its CT");
   cmd->add_option("--phantom", *phantom, "cao or bph")->capture_default_str();
+  cmd->add_flag("--submerged", *submerged,
+                "The BPH phantom under water, as in a resection, run with its in-water "
+                "calibration");
+  AddDepthUnderWaterOption(cmd, a.get());
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--models", a->models, "Folder of the demo model cards")->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames to render (30 fps)")->capture_default_str();
   cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
-  cmd->callback([a, phantom] {
+  cmd->callback([a, phantom, submerged] {
     pipeline::BenchOptions o = CommonOptions(*a);
     const sim::PhantomKind kind = sim::ParsePhantomKind(*phantom);
-    o.sequences = {{"demo-" + *phantom, kind, kind == sim::PhantomKind::kCao ? 9101u : 9111u,
-                    a->frames, false}};
+    PERSEUS_CHECK(!*submerged || kind == sim::PhantomKind::kBph,
+                  "demo: --submerged goes with --phantom bph (the demo models know the CAO "
+                  "phantom in air only)");
+    o.sequences = {{"demo-" + *phantom + (*submerged ? "-sub" : ""), kind,
+                    kind == sim::PhantomKind::kCao ? 9101u : 9111u, a->frames, *submerged}};
     o.progress = ProgressOptions{};
     o.pipeline.progress = ProgressOptions{};
     EnsureWritableDirectory(o.out_dir);

@@ -176,6 +176,11 @@ std::string BenchCameraPath(const std::string& data_dir, const BenchSequence& se
   return data_dir + (seq.submerged ? "/camera_water.yaml" : "/camera.yaml");
 }
 
+std::string BenchDepthCardPath(const BenchOptions& options, const BenchSequence& seq) {
+  if (seq.submerged && !options.depth_under_water.empty()) return options.depth_under_water;
+  return options.models_dir + "/perseus_depth.yaml";
+}
+
 sfm::SfmOptions BenchSfmOptions() {
   sfm::SfmOptions o;
   o.source.every = 5;
@@ -217,7 +222,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
         p.camera_path = BenchCameraPath(data, seq);
         p.segmentation = options.models_dir + "/perseus_seg_" + kind + ".yaml";
         p.mode = mode;
-        p.depth = mode == SlamMode::kRgbd ? options.models_dir + "/perseus_depth.yaml" : "";
+        p.depth = mode == SlamMode::kRgbd ? BenchDepthCardPath(options, seq) : "";
         // The hand-eye calibration comes from a separate calibration session; the simulator's
         // hidden ee_from_cam stands in for its result.
         p.robot_log = data + "/robot.csv";

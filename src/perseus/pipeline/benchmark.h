@@ -50,6 +50,10 @@ struct BenchOptions {
   std::string out_dir;     // runs, evaluations, tables
   std::string models_dir;  // the demo models: perseus_seg_cao.yaml, perseus_seg_bph.yaml,
                            // perseus_depth.yaml
+  // The depth model card of the submerged sequences' RGB-D runs; empty = models_dir's
+  // perseus_depth.yaml, as in air. models/perseus_depth_water.yaml is trained for them: better
+  // depth per frame, not (yet) better maps (models/README.md, "Under water").
+  std::string depth_under_water;
   int width = 640, height = 480;
   sim::Difficulty difficulty = sim::Difficulty::kReal;
   int frames_override = 0;   // > 0: every sequence this long (quick runs)
@@ -62,6 +66,9 @@ struct BenchOptions {
   ProgressOptions progress;
   bool Check() const;
 };
+
+// The depth model card a sequence's RGB-D runs use (BenchOptions::depth_under_water).
+std::string BenchDepthCardPath(const BenchOptions& options, const BenchSequence& seq);
 
 struct BenchRun {
   BenchSequence sequence;

@@ -2,10 +2,17 @@
 
 #include <filesystem>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "perseus/camera/calibration_io.h"
+#include "perseus/camera/preprocessor.h"
+#include "perseus/models/depth_estimator.h"
+#include "perseus/models/frame_list.h"
+#include "perseus/sim/dataset.h"
 #include "perseus/util/file_util.h"
 #include "perseus/util/testing.h"
 
@@ -24,13 +31,78 @@ TEST(BenchSfmOptions, AreValidOnceTheFoldersAreGiven) {
 }
 
 TEST(BenchSequences, TheSubmergedOneRunsWithItsInWaterCalibration) {
+  BenchOptions options;
+  options.models_dir = "models";
+  BenchOptions water = options;
+  water.depth_under_water = "elsewhere/perseus_depth_water.yaml";
   int submerged = 0;
   for (const BenchSequence& seq : DefaultBenchSequences()) {
     EXPECT_EQ(BenchCameraPath("/data/" + seq.name, seq),
               "/data/" + seq.name + (seq.submerged ? "/camera_water.yaml" : "/camera.yaml"));
+    EXPECT_EQ(BenchDepthCardPath(options, seq), "models/perseus_depth.yaml");
+    EXPECT_EQ(BenchDepthCardPath(water, seq),
+              seq.submerged ? water.depth_under_water : "models/perseus_depth.yaml");
     submerged += seq.submerged;
   }
   EXPECT_EQ(submerged, 1);
+}
+
+// Mean relative error of a depth card's prediction on a dataset's frames, preprocessed through
+// the calibration `camera` as perseus run does (the rectified camera given to the model), inside
+// the aperture and where the true depth is in (0.5, 200) mm.
+double DepthAbsRel(const std::string& card, const std::string& data, const std::string& camera) {
+  const CameraCalibration calib = ReadCameraCalibration(camera);
+  const std::vector<std::string> frames = models::ListImages(data + "/rgb");
+  PreprocessorOptions po;
+  po.circle = models::DetectCircleFromFrames(frames);
+  const Preprocessor pre(*calib.camera, po);
+  auto depth = models::LoadDepthEstimator(card);
+  models::SetRectifiedCamera(pre.output_camera(), depth.get());
+  double sum = 0;
+  int64_t count = 0;
+  for (const std::string& path : frames) {
+    const std::string stem = std::filesystem::path(path).stem().string();
+    const cv::Mat image = pre.Process(cv::imread(path, cv::IMREAD_COLOR)).image;
+    const cv::Mat truth =
+        pre.ProcessDepth(cv::imread(data + "/depth/" + stem + ".tiff", cv::IMREAD_UNCHANGED));
+    const models::DepthPrediction d = depth->Estimate(image);
+    for (int y = 0; y < truth.rows; ++y) {
+      for (int x = 0; x < truth.cols; ++x) {
+        const float t = truth.at<float>(y, x);
+        if (!pre.valid_mask().at<uint8_t>(y, x) || !d.valid.at<uint8_t>(y, x) || t <= 0.5f ||
+            t >= 200.f) {
+          continue;
+        }
+        sum += std::abs(d.depth_mm.at<float>(y, x) - t) / t;
+        ++count;
+      }
+    }
+  }
+  EXPECT_GT(count, 0) << data;
+  return count > 0 ? sum / count : 1e9;
+}
+
+// The in-water depth model is the better one under water, frame by frame: a short submerged BPH
+// phantom the models were not trained on, through its in-water calibration (the in-air model
+// takes its scale from the canonical view there).
+TEST(BenchSequences, TheInWaterDepthModelIsTheBetterOneUnderWater) {
+  sim::SimulatorOptions o;
+  o.phantom = sim::PhantomKind::kBph;
+  o.submerged = true;
+  o.seed = 9032;
+  o.frames = 6;
+  o.fps = 0.3;  // six frames spread over the whole exploration (20 s)
+  o.calib_images = 0;
+  const std::string data = testing::TempDir() + "/bench_submerged";
+  sim::WriteDataset(o, data);
+  const std::string models = testing::SourceDir() + "/models";
+  const double in_water =
+      DepthAbsRel(models + "/perseus_depth_water.yaml", data, data + "/camera_water.yaml");
+  const double in_air =
+      DepthAbsRel(models + "/perseus_depth.yaml", data, data + "/camera_water.yaml");
+  EXPECT_LT(in_water, 0.10);
+  EXPECT_LT(in_water, 0.5 * in_air) << "in air " << in_air;
+  std::filesystem::remove_all(data);
 }
 
 TEST(BenchTables, AFailedSfmColumnSaysFailedBesideTheSlamNumbers) {
