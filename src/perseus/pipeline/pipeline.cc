@@ -241,9 +241,11 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     const bool card = IsModelCard(options.depth);
     depth_kind = options.depth_kind.value_or(card ? slam::DepthPriorKind::kModel
                                                   : slam::DepthPriorKind::kMeasured);
+    summary.depth_source = options.depth;
     if (card) {
       depth = models::LoadDepthEstimator(options.depth, model_options);
       depth_precomputed = depth->card().runtime == models::Runtime::kPrecomputed;
+      summary.depth_source = depth->card().name;
     } else {
       depth = models::CreatePrecomputedDepthEstimator(models::PrecomputedFolderCard(
           options.depth, models::Task::kDepth, "run", options.depth_png_scale_mm));
@@ -628,6 +630,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
              {"mapping", summary.ms_mapping}};
   j["mode"] = FrameDescription(options);
   if (!summary.depth_kind.empty()) j["depth_kind"] = summary.depth_kind;
+  if (!summary.depth_source.empty()) j["depth_source"] = summary.depth_source;
   j["frame"] = summary.frame;
   j["metric"] = summary.metric;
   j["classes"] = summary.class_names;
@@ -812,7 +815,11 @@ std::string FormatRunSummary(const RunSummary& s) {
   };
   t += fmt::format("| {:<36} | {:>22} |\n|{:-<38}|{:->24}|\n", "run summary", "", "", "");
   row("frames (lost)", fmt::format("{} ({})", s.frames, s.frames_lost));
-  if (!s.depth_kind.empty()) row("depth prior", s.depth_kind);
+  if (!s.depth_kind.empty()) {
+    row("depth prior", s.depth_kind + (s.depth_kind == "model" && !s.depth_source.empty()
+                                           ? " (" + s.depth_source + ")"
+                                           : ""));
+  }
   row("keyframes", fmt::format("{}", s.keyframes));
   row("points / target points", fmt::format("{} / {}", s.points, s.target_points));
   row("map frame", s.frame);

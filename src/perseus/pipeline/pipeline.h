@@ -167,6 +167,9 @@ struct RunSummary {
   std::string out_dir;
   // "model" or "measured" (PipelineOptions::depth_kind as resolved); empty in RGB mode.
   std::string depth_kind;
+  // Where the depth prior came from: the model card's name, or the folder of depth maps; empty
+  // in RGB mode.
+  std::string depth_source;
   int frames = 0;
   int frames_lost = 0;
   int keyframes = 0;

@@ -152,6 +152,7 @@ TEST_F(PipelineTest, KeyframeDepthErrorSeparatesShapeFromThePriorsScale) {
   o.handeye.clear();
   const RunSummary s = RunPipeline(o);
   EXPECT_EQ(s.depth_kind, "measured") << "a folder of depth maps is a measurement";
+  EXPECT_EQ(s.depth_source, o.depth);
   EXPECT_NEAR(s.keyframe_depth_error, 0.06, 0.02);
   EXPECT_LT(s.keyframe_depth_error_after_scale, 0.03);
   EXPECT_NEAR(s.depth_error_scale, 1.0 / 1.06, 0.02);
@@ -162,6 +163,8 @@ TEST_F(PipelineTest, KeyframeDepthErrorSeparatesShapeFromThePriorsScale) {
   const RunSummary m = RunPipeline(o);
   EXPECT_EQ(m.depth_kind, "model");
   EXPECT_THAT(ReadTextFile(o.out_dir + "/summary.json"), HasSubstr("\"depth_kind\": \"model\""));
+  EXPECT_THAT(ReadTextFile(o.out_dir + "/summary.json"),
+              HasSubstr("\"depth_source\": \"" + o.depth + "\""));
   EXPECT_LT(m.keyframe_depth_error_after_scale, 0.03);
   EXPECT_NEAR(m.depth_error_scale, 1.0 / 1.06, 0.02);
 }
