@@ -27,10 +27,11 @@ from model_card import IMAGENET_MEAN, IMAGENET_STD, write_card
 from perseus_nets import UNet, export
 
 TASKS = {
-    "seg-cao": dict(kind="cao", name="perseus_seg_cao", classes=[("background", [0, 0, 0]), ("tumour", [255, 60, 60])]),
-    "seg-bph": dict(kind="bph", name="perseus_seg_bph", classes=[("background", [0, 0, 0]), ("left_lobe", [60, 200, 255]),
-                                         ("right_lobe", [255, 200, 60]),
-                                         ("median_lobe", [200, 60, 255])]),
+    "seg-cao": dict(kind="cao", name="perseus_seg_cao",
+                    classes=[("background", [0, 0, 0]), ("tumour", [255, 60, 60])]),
+    "seg-bph": dict(kind="bph", name="perseus_seg_bph",
+                    classes=[("background", [0, 0, 0]), ("left_lobe", [60, 200, 255]),
+                             ("right_lobe", [255, 200, 60]), ("median_lobe", [200, 60, 255])]),
     # One depth model for both phantoms in air (it also learns from submerged sets when the data
     # has any), and one for the submerged BPH phantom only, trained on frames as the in-water
     # calibration rectifies them (card input.focal_px is then the in-water focal length).
