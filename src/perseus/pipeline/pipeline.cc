@@ -241,7 +241,6 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     const bool card = IsModelCard(options.depth);
     depth_kind = options.depth_kind.value_or(card ? slam::DepthPriorKind::kModel
                                                   : slam::DepthPriorKind::kMeasured);
-    summary.depth_source = options.depth;
     if (card) {
       depth = models::LoadDepthEstimator(options.depth, model_options);
       depth_precomputed = depth->card().runtime == models::Runtime::kPrecomputed;
@@ -250,6 +249,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       depth = models::CreatePrecomputedDepthEstimator(models::PrecomputedFolderCard(
           options.depth, models::Task::kDepth, "run", options.depth_png_scale_mm));
       depth_precomputed = true;
+      summary.depth_source = options.depth;
     }
   }
   std::vector<mapping::ClassInfo> classes;
