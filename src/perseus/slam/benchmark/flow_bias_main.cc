@@ -12,13 +12,21 @@
 //   (a negative GAP: pairs back in time, the frame later than the one it is matched against)
 //   keys: sigma (flow_normalization_sigma), preset (dis_preset), falloff_gamma
 //         (light_falloff_gamma, 0 = off), work_stride (working pixels per grid pixel),
-//         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px)
+//         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px),
+//         far_mm, far_scale: the cells whose true depth is beyond far_mm are given far_scale times
+//         their true inverse depth (a geometry wrong there, as a run's can be in the unlit
+//         lumen), and a line per pair says what the flow measures of them: their weight, how far
+//         their targets moved from the given geometry's prediction towards the truth, and their
+//         error along the true flow (slam/README.md, "The step at the bladder neck"); the table's
+//         first motion-only pass then starts from that measurement, the later ones re-measure at
+//         the true depth
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "perseus/camera/calibration_io.h"
@@ -62,7 +70,8 @@ int Run(int argc, char** argv) {
     std::fprintf(
         stderr,
         "usage: %s DATA [GAP=10] [STEP=20] [sigma=S] [preset=P] "
-        "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1] [border_px=B] [fb_threshold=F]\n",
+        "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1] [border_px=B] [fb_threshold=F] "
+        "[far_mm=D far_scale=K]\n",
         argv[0]);
     return 2;
   }
@@ -70,6 +79,8 @@ int Run(int argc, char** argv) {
   const int gap = argc > 2 ? std::stoi(argv[2]) : 10;
   const int step = argc > 3 ? std::stoi(argv[3]) : 20;
   CorrespondenceOptions co;
+  double far_mm = 0, far_scale = 1;
+  std::vector<std::string> far_lines;  // one per pair with far_mm, printed after the table
   for (int a = 4; a < argc; ++a) {
     const std::string kv = argv[a];
     const size_t eq = kv.find('=');
@@ -87,6 +98,10 @@ int Run(int argc, char** argv) {
       co.fb_threshold_px = std::stod(value);
     } else if (key == "work_stride") {
       co.work_stride = std::stoi(value);
+    } else if (key == "far_mm") {
+      far_mm = std::stod(value);
+    } else if (key == "far_scale") {
+      far_scale = std::stod(value);
     } else if (key == "cell_correction") {
       co.cell_mean_correction = std::stoi(value) != 0;
     } else {
@@ -128,11 +143,44 @@ int Run(int argc, char** argv) {
     std::vector<float> rho = rho_true;
     for (float& r : rho)
       if (r <= 0) r = valid_rho[valid_rho.size() / 2];
+    const auto is_far = [&](size_t p) { return rho_true[p] > 0 && rho_true[p] * far_mm < 1; };
+    std::vector<float> rho_given = rho;
+    if (far_mm > 0)
+      for (size_t p = 0; p < rho.size(); ++p)
+        if (is_far(p)) rho_given[p] = static_cast<float>(far_scale * rho_true[p]);
     const CorrespondenceFrame ci = MakeCorrespondenceFrame(fi.image, fi.valid_mask, grid, co);
     const CorrespondenceFrame cj = MakeCorrespondenceFrame(fj.image, fj.valid_mask, grid, co);
     const SE3 Ti = gt.poses()[i].pose, Tj = gt.poses()[j].pose;
-    EdgeMeasurement m = estimator->Estimate(ci, cj, Ti, Tj, rho.data());
+    EdgeMeasurement m = estimator->Estimate(ci, cj, Ti, Tj, rho_given.data());
     const std::vector<Eigen::Vector2f> truth = PredictTargets(grid, Ti, Tj, rho.data());
+    if (far_mm > 0) {
+      const std::vector<Eigen::Vector2f> given = PredictTargets(grid, Ti, Tj, rho_given.data());
+      double weight = 0, moved = 0, wrong = 0, along = 0, flow = 0;
+      int cells = 0, weighted = 0;
+      for (size_t p = 0; p < rho.size(); ++p) {
+        if (!is_far(p)) continue;
+        ++cells;
+        if (!m.target[p].allFinite() || !truth[p].allFinite() || !given[p].allFinite()) continue;
+        const double w = m.weight[p].mean();
+        weight += w;
+        if (w > 0.1) ++weighted;
+        const Eigen::Vector2d to_truth = (truth[p] - given[p]).cast<double>();
+        moved += w * (m.target[p] - given[p]).cast<double>().dot(to_truth);
+        wrong += w * to_truth.squaredNorm();
+        const Eigen::Vector2f cell(static_cast<float>(p % grid.width),
+                                   static_cast<float>(p / grid.width));
+        const Eigen::Vector2d d = (truth[p] - cell).cast<double>();
+        if (d.norm() > 1e-3) {
+          along += w * (m.target[p] - truth[p]).cast<double>().dot(d.normalized());
+          flow += w * d.norm();
+        }
+      }
+      std::string line = fmt::format("far {}-{}: {} cells, weight {:.1f} ({} over 0.1)", i, j,
+                                     cells, weight, weighted);
+      if (wrong > 0) line += fmt::format(", moved {:.3f} of the way to the truth", moved / wrong);
+      if (flow > 0) line += fmt::format(", error along the true flow {:+.1f}%", 100 * along / flow);
+      far_lines.push_back(line);
+    }
     double along = 0, norm2 = 0;
     for (int v = 0, p = 0; v < grid.height; ++v)
       for (int u = 0; u < grid.width; ++u, ++p) {
@@ -174,6 +222,8 @@ int Run(int argc, char** argv) {
     ++pairs;
   }
   PERSEUS_CHECK(pairs > 0, "flow_bias: no pair of frames with depth and motion in {}", data);
+  if (!far_lines.empty()) std::printf("\ncells farther than %g mm:\n", far_mm);
+  for (const std::string& line : far_lines) std::printf("%s\n", line.c_str());
   std::printf("\nresidual along the true flow, %% of the flow, per %dx%d grid cells:\n",
               cells_per_block, cells_per_block);
   for (int by = 0; by < blocks; ++by) {
