@@ -18,10 +18,7 @@ import sys
 import cv2
 import numpy as np
 
-
-def read_positions(path):
-    rows = [l.split() for l in open(path) if l.strip() and not l.startswith('#')]
-    return np.array([[float(x) for x in r[1:4]] for r in rows])
+from evaluate_trajectory import read_tum
 
 
 def main():
@@ -32,7 +29,7 @@ def main():
     first, last = int(sys.argv[3]), int(sys.argv[4])
     near_mm = float(sys.argv[5]) if len(sys.argv) > 5 else 8.0
     far_mm = float(sys.argv[6]) if len(sys.argv) > 6 else 12.0
-    positions = read_positions(data + '/poses_gt.tum')
+    _, positions = read_tum(data + '/poses_gt.tum')  # one row per frame
     print('| frame | near share | near gray | far share | far gray | far depth (mm) '
           '| camera moved (mm) |')
     print('|---:|---:|---:|---:|---:|---:|---:|')

@@ -153,6 +153,7 @@ int Run(int argc, char** argv) {
     const SE3 Ti = gt.poses()[i].pose, Tj = gt.poses()[j].pose;
     EdgeMeasurement m = estimator->Estimate(ci, cj, Ti, Tj, rho_given.data());
     const std::vector<Eigen::Vector2f> truth = PredictTargets(grid, Ti, Tj, rho.data());
+    std::string far_line;  // with far_mm: what the flow measured of the far cells
     if (far_mm > 0) {
       const std::vector<Eigen::Vector2f> given = PredictTargets(grid, Ti, Tj, rho_given.data());
       double weight = 0, moved = 0, wrong = 0, along = 0, flow = 0;
@@ -175,11 +176,12 @@ int Run(int argc, char** argv) {
           flow += w * d.norm();
         }
       }
-      std::string line = fmt::format("far {}-{}: {} cells, weight {:.1f} ({} over 0.1)", i, j,
-                                     cells, weight, weighted);
-      if (wrong > 0) line += fmt::format(", moved {:.3f} of the way to the truth", moved / wrong);
-      if (flow > 0) line += fmt::format(", error along the true flow {:+.1f}%", 100 * along / flow);
-      far_lines.push_back(line);
+      far_line = fmt::format("far {}-{}: {} cells, weight {:.1f} ({} over 0.1)", i, j, cells,
+                             weight, weighted);
+      if (wrong > 0)
+        far_line += fmt::format(", moved {:.3f} of the way to the truth", moved / wrong);
+      if (flow > 0)
+        far_line += fmt::format(", error along the true flow {:+.1f}%", 100 * along / flow);
     }
     double along = 0, norm2 = 0;
     for (int v = 0, p = 0; v < grid.height; ++v)
@@ -219,6 +221,7 @@ int Run(int argc, char** argv) {
                 m.confident_fraction);
     sum_targets += targets;
     sum_ba += ba;
+    if (!far_line.empty()) far_lines.push_back(far_line);
     ++pairs;
   }
   PERSEUS_CHECK(pairs > 0, "flow_bias: no pair of frames with depth and motion in {}", data);
