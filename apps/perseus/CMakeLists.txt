@@ -22,4 +22,12 @@ if(PERSEUS_BUILD_TESTS)
     COMMAND perseus demo --phantom cao --submerged --out ${CMAKE_CURRENT_BINARY_DIR}/demo_sub_cao)
   set_tests_properties(cli_demo_submerged_cao_fails PROPERTIES
     PASS_REGULAR_EXPRESSION "error: demo: --submerged goes with --phantom bph")
+  add_test(NAME cli_config_prints_every_section COMMAND perseus config)
+  set_tests_properties(cli_config_prints_every_section PROPERTIES
+    PASS_REGULAR_EXPRESSION "\nrun:\n.*\npreprocess:\n.*\nslam:\n.*\nmap:\n.*\nregistration:\n")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml "slam: {windw: 3}\n")
+  add_test(NAME cli_config_bad_key_fails
+    COMMAND perseus config --config ${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml)
+  set_tests_properties(cli_config_bad_key_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "bad_config.yaml: unknown key 'slam.windw'")
 endif()

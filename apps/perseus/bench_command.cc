@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "perseus/pipeline/benchmark.h"
+#include "perseus/pipeline/run_config.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 

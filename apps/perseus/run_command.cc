@@ -1,12 +1,14 @@
 // perseus run — the main job on a user's video: preprocessing, segmentation and depth models,
 // dense SLAM, the segmented map and (with a robot log) registration into the robot frame in mm.
 // The outputs and their frames are described in perseus/pipeline/pipeline.h.
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "commands.h"
 #include "perseus/pipeline/pipeline.h"
+#include "perseus/pipeline/run_config.h"
 #include "perseus/util/check.h"
 
 namespace perseus::cli {
@@ -20,6 +22,13 @@ struct RunArgs {
   std::string depth_kind;
   int size = 0;
   int window = 0;
+  // Options that are also keys of the run configuration (run.every, run.max_frames,
+  // run.threaded): set after the file, and only when given, so the command line wins.
+  int every = 1;
+  int64_t max_frames = -1;
+  bool threaded = false;
+  CLI::Option* every_option = nullptr;
+  CLI::Option* max_frames_option = nullptr;
   double photometric = -1;
   bool no_global_ba = false;
 };
@@ -37,6 +46,9 @@ void Run(RunArgs a) {
   if (o.mode == pipeline::SlamMode::kRgb && !o.depth.empty() && !mode_given) {
     o.mode = pipeline::SlamMode::kRgbd;
   }
+  if (a.every_option->count() > 0) o.source.every = a.every;
+  if (a.max_frames_option->count() > 0) o.source.max_frames = a.max_frames;
+  if (a.threaded) o.threaded = true;
   if (!a.depth_kind.empty()) o.depth_kind = pipeline::ParseDepthKind(a.depth_kind, "--depth-kind");
   if (a.size > 0) o.preprocess.output_width = o.preprocess.output_height = a.size;
   if (a.window > 0) o.slam.window = a.window;
@@ -78,12 +90,15 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--mode", a->mode, "rgb (monocular) or rgbd (with the depth prior)");
   cmd->add_option("--robot", o.robot_log, "Robot log base_from_ee (CSV or TUM)");
   cmd->add_option("--handeye", o.handeye, "Hand-eye calibration YAML (ee_from_cam)");
-  cmd->add_option("--config", a->config, "Run configuration YAML (see pipeline.h)");
+  cmd->add_option("--config", a->config,
+                  "Run configuration YAML (perseus config prints every key)");
   cmd->add_option("--size", a->size, "SLAM input size in pixels (multiple of 8; default 384)");
   cmd->add_option("--circle", a->circle, "Endoscope border: auto (default), none, or CX,CY,R");
-  cmd->add_option("--every", o.source.every, "Use every N-th frame")->capture_default_str();
-  cmd->add_option("--max-frames", o.source.max_frames, "Stop after this many frames");
-  cmd->add_flag("--threaded", o.threaded,
+  a->every_option =
+      cmd->add_option("--every", a->every, "Use every N-th frame")->capture_default_str();
+  a->max_frames_option =
+      cmd->add_option("--max-frames", a->max_frames, "Stop after this many frames");
+  cmd->add_flag("--threaded", a->threaded,
                 "Capture/preprocess/models in one thread, SLAM in another (live input)");
   cmd->add_option("--window", a->window, "Frontend window in keyframes");
   cmd->add_option("--photometric", a->photometric, "Weight of the dense photometric BA term");

@@ -6,14 +6,11 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <optional>
 #include <thread>
-#include <type_traits>
 
 #include <fmt/format.h>
-#include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -51,6 +48,10 @@ void PipelineOptions::Validate() const {
   PERSEUS_CHECK(robot_log.empty() == handeye.empty(),
                 "run: --robot and --handeye go together (the robot log needs the hand-eye "
                 "calibration ee_from_cam to know where the camera is)");
+  ValidateSettings();
+}
+
+void PipelineOptions::ValidateSettings() const {
   PERSEUS_CHECK(source.Check(), "run: invalid frame source options");
   PERSEUS_CHECK(preprocess.Check(), "run: invalid preprocessing options");
   PERSEUS_CHECK(slam.Check(), "run: invalid SLAM options");
@@ -665,147 +666,6 @@ slam::DepthPriorKind ParseDepthKind(const std::string& text, const std::string& 
   if (text == "model") return slam::DepthPriorKind::kModel;
   PERSEUS_CHECK(text == "measured", "{}: expected model or measured, found '{}'", what, text);
   return slam::DepthPriorKind::kMeasured;
-}
-
-void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
-  CheckFileExists(path, "run configuration");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not valid YAML ({})", path, e.what());
-  }
-  PERSEUS_CHECK(root.IsMap(), "{}: expected a map of sections", path);
-  // Each section is a map of known keys; a value of the wrong type is an error naming it.
-  auto section = [&](const std::string& name,
-                     const std::map<std::string, std::function<void(const YAML::Node&)>>& keys) {
-    const YAML::Node node = root[name];
-    if (!node) return;
-    PERSEUS_CHECK(node.IsMap(), "{}: '{}' must be a map", path, name);
-    for (const auto& kv : node) {
-      const std::string key = kv.first.as<std::string>();
-      auto it = keys.find(key);
-      if (it == keys.end()) {
-        std::string known;
-        for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k.first;
-        PERSEUS_THROW_INPUT("{}: unknown key '{}.{}' (known: {})", path, name, key, known);
-      }
-      try {
-        it->second(kv.second);
-      } catch (const YAML::Exception&) {
-        PERSEUS_THROW_INPUT("{}: '{}.{}' has a value of the wrong type", path, name, key);
-      }
-    }
-  };
-  for (const auto& kv : root) {
-    const std::string name = kv.first.as<std::string>();
-    PERSEUS_CHECK(name == "run" || name == "preprocess" || name == "slam" || name == "map" ||
-                      name == "registration",
-                  "{}: unknown section '{}' (known: run, preprocess, slam, map, registration)",
-                  path, name);
-  }
-  // A key that sets one option of the key's type (a value of another type is a YAML::Exception,
-  // reported by `section` as the wrong type).
-  auto field = [](auto* option) {
-    return [option](const YAML::Node& n) {
-      *option = n.as<std::remove_pointer_t<decltype(option)>>();
-    };
-  };
-  section("run", {{"mode",
-                   [&](const YAML::Node& n) {
-                     const std::string m = n.as<std::string>();
-                     PERSEUS_CHECK(m == "rgb" || m == "rgbd", "{}: run.mode: expected rgb or rgbd",
-                                   path);
-                     o->mode = m == "rgb" ? SlamMode::kRgb : SlamMode::kRgbd;
-                   }},
-                  {"depth_kind",
-                   [&](const YAML::Node& n) {
-                     o->depth_kind = ParseDepthKind(n.as<std::string>(), path + ": run.depth_kind");
-                   }},
-                  {"threaded", field(&o->threaded)},
-                  {"every", field(&o->source.every)},
-                  {"max_frames", field(&o->source.max_frames)},
-                  {"model_threads", field(&o->model_threads)}});
-  section("preprocess", {{"size",
-                          [&](const YAML::Node& n) {
-                            o->preprocess.output_width = o->preprocess.output_height = n.as<int>();
-                          }},
-                         {"balance", field(&o->preprocess.balance)},
-                         {"crop_margin", field(&o->preprocess.crop_margin)}});
-  slam::MeasuredPriorOptions& mp = o->slam.measured_prior;
-  section("slam",
-          {{"stride", field(&o->slam.stride)},
-           {"window", field(&o->slam.window)},
-           {"motion_threshold", field(&o->slam.motion_threshold)},
-           {"global_ba", field(&o->slam.global_ba)},
-           {"prior_weight", field(&o->slam.prior_weight)},
-           {"prior_relative_exponent", field(&o->slam.prior_relative_exponent)},
-           {"prior_scale_freedom", field(&o->slam.prior_scale_freedom)},
-           {"prior_fusion_neighbours", field(&o->slam.prior_fusion_neighbours)},
-           {"prior_fusion_in_frontend", field(&o->slam.prior_fusion_in_frontend)},
-           {"prior_fusion_fills_holes", field(&o->slam.prior_fusion_fills_holes)},
-           {"measured_photometric_in_frontend", field(&mp.photometric_in_frontend)},
-           {"measured_dark_level", field(&mp.dark_level)},
-           {"measured_prior_scale_freedom", field(&mp.prior_scale_freedom)},
-           {"keyframe_confidence", field(&o->slam.keyframe_confidence)},
-           {"min_confident_fraction", field(&o->slam.min_confident_fraction)},
-           {"photometric_weight", field(&o->slam.photometric_weight)},
-           {"photometric_in_frontend", field(&o->slam.photometric_in_frontend)},
-           {"photometric_in_frontend_rgb", field(&o->slam.photometric_in_frontend_rgb)},
-           {"photometric_dark_level_rgb", field(&o->slam.photometric_dark_level_rgb)},
-           {"proximity_distance", field(&o->slam.proximity_distance)},
-           {"max_new_edge_pairs", field(&o->slam.max_new_edge_pairs)},
-           {"updates_per_keyframe", field(&o->slam.updates_per_keyframe)},
-           {"backend_proximity_distance", field(&o->slam.backend_proximity_distance)},
-           {"backend_edges_per_keyframe", field(&o->slam.backend_edges_per_keyframe)},
-           {"backend_suppression_radius", field(&o->slam.backend_suppression_radius)},
-           {"backend_rounds", field(&o->slam.backend_rounds)},
-           {"backend_ba_iterations", field(&o->slam.backend_ba_iterations)},
-           {"backend_light_falloff_gamma", field(&o->slam.backend_light_falloff_gamma)},
-           {"finish_threads", field(&o->slam.finish_threads)},
-           {"frontend_threads", field(&o->slam.frontend_threads)},
-           {"flow_normalization_sigma", field(&o->slam.correspondence.flow_normalization_sigma)},
-           {"light_falloff_gamma", field(&o->slam.correspondence.light_falloff_gamma)},
-           {"cell_mean_correction", field(&o->slam.correspondence.cell_mean_correction)},
-           {"cell_mean_correction_in_rgb_mode", field(&o->slam_in_rgb_mode.cell_mean_correction)},
-           {"dark_level", field(&o->slam.correspondence.dark_level)},
-           {"border_px", field(&o->slam.correspondence.border_px)},
-           {"border_px_in_rgb_mode", field(&o->slam_in_rgb_mode.border_px)},
-           {"dark_radius", field(&o->slam.correspondence.dark_radius)}});
-  section(
-      "map",
-      {{"output_stride", field(&o->map.output_stride)},
-       {"min_agreeing_views", field(&o->map.min_agreeing_views)},
-       {"num_neighbours", field(&o->map.num_neighbours)},
-       {"max_relative_depth_difference", field(&o->map.max_relative_depth_difference)},
-       {"max_depth_over_median", field(&o->map.max_depth_over_median)},
-       {"min_parallax_deg", field(&o->map.min_parallax_deg)},
-       {"min_prior_support", field(&o->map.min_prior_support)},
-       {"target_margin_px", field(&o->map.target_margin_px)},
-       {"min_kept_neighbours", field(&o->map.min_kept_neighbours)},
-       {"min_keyframe_kept_share", field(&o->map.min_keyframe_kept_share)},
-       {"visibility_neighbours", field(&o->map.visibility_neighbours)},
-       {"visibility_tolerance", field(&o->map.visibility_tolerance)},
-       {"occlusion_test_depth_over_median", field(&o->map.occlusion_test_depth_over_median)},
-       {"min_parallax_deg_in_rgb_mode", field(&o->map_in_rgb_mode.min_parallax_deg)},
-       {"visibility_neighbours_in_rgb_mode", field(&o->map_in_rgb_mode.visibility_neighbours)}});
-  section("registration",
-          {{"with_scale", field(&o->registration.with_scale)},
-           {"estimate_time_offset", field(&o->registration.estimate_time_offset)},
-           {"scale_drift", field(&o->scale_drift.enabled)},
-           {"robot_refinement", field(&o->robot_refinement.enabled)},
-           {"robot_refinement_in_rgb_mode", field(&o->robot_refinement.in_rgb_mode)},
-           {"robot_refinement_noise_mm", field(&o->robot_refinement.robot_noise_mm)},
-           {"robot_refinement_smoothing_s", field(&o->robot_refinement.smoothing_half_window_s)},
-           {"robot_refinement_information", field(&o->robot_refinement.slam.information_scale)},
-           {"robot_refinement_rounds", field(&o->robot_refinement.slam.rounds)},
-           {"robot_refinement_prior_scale_freedom",
-            field(&o->robot_refinement.slam.prior_scale_freedom)},
-           {"scale_drift_knot_spacing_s", field(&o->scale_drift.knot_spacing_s)},
-           {"scale_drift_change_per_knot", field(&o->scale_drift.max_change_per_knot)},
-           {"max_time_offset_ms", [&](const YAML::Node& n) {
-              o->registration.max_time_offset_ns = static_cast<int64_t>(n.as<double>() * 1e6);
-            }}});
 }
 
 std::string FormatRunSummary(const RunSummary& s) {

@@ -123,7 +123,7 @@ struct PipelineOptions {
   // falls short of the motion (slam/README.md). SLAM's benchmark, RGB, with the cell correction,
   // 1 → 8: 1.165/0.843/0.693/2.283/4.006 → 1.012/0.835/0.709/1.791/3.554% of the path (4 and 12
   // on cao1: 1.063, 1.125); `perseus bench --modes rgb`, trajectory ATE
-  // 0.788/0.580/0.792/0.831/1.743/1.761 → 0.622/0.597/0.711/1.002/1.934/1.616 mm (README).
+  // 0.788/0.580/0.792/0.831/1.743/1.761 → 0.622/0.597/0.711/1.002/1.934/1.616 mm (docs/results.md).
   struct RgbModeSlam {
     bool cell_mean_correction = true;
     double border_px = 8.0;
@@ -161,6 +161,9 @@ struct PipelineOptions {
 
   // Throws InputError naming the first inconsistent option.
   void Validate() const;
+  // The part of Validate that does not need the inputs: the settings a run configuration file
+  // gives (run_config.h).
+  void ValidateSettings() const;
 };
 
 struct RunSummary {
@@ -209,11 +212,6 @@ struct RunSummary {
 };
 
 RunSummary RunPipeline(const PipelineOptions& options);
-
-// Fills options from a YAML run configuration (keys mirror the option structs, e.g.
-// `slam: {window: 25, motion_threshold: 2.4}`, `map: {output_stride: 2}`,
-// `preprocess: {size: 384, balance: 0}`). Unknown keys are errors naming the file and key.
-void ApplyRunConfig(const std::string& path, PipelineOptions* options);
 
 // "model" or "measured" (PipelineOptions::depth_kind); anything else is an error naming `what`
 // (the option or the file and key it came from).
