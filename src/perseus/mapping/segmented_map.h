@@ -110,14 +110,14 @@ struct SegmentedMapOptions {
   // keyframe (0 = off, 8 = all): isolated survivors of the tests above are mostly lucky
   // agreements. (`perseus bench` RGB-D, 0 → 2: Hausdorff 3.18/2.76/2.70/4.39/8.26/11.19 →
   // 2.65/2.76/2.70/4.24/4.51/9.13 mm for 0.6–1.3% of the points, coverage within 1 mm down by
-  // 0.2–1.6 points; README "Far depth held to the model, and no isolated points".)
+  // 0.2–1.6 points; docs/results.md, "Far depth held to the model, and no isolated points".)
   int min_kept_neighbours = 2;
   // A keyframe keeps its points only when they are at least this share of its output pixels
   // ((width / output_stride) × (height / output_stride)); 0 = off. Where nearly every pixel of a
   // keyframe fails the tests above (bph-sub's bladder, behind an exposure jump, with a depth
   // model 14–20% off under water) its geometry is wrong as a whole and the few that pass are
-  // lucky. (`perseus bench` RGB-D, 0 → 0.005: bph-sub Hausdorff 9.13 → 3.40 mm, README "Far
-  // depth held to the model, and no isolated points".)
+  // lucky. (`perseus bench` RGB-D, 0 → 0.005: bph-sub Hausdorff 9.13 → 3.40 mm, docs/results.md,
+  // "Far depth held to the model, and no isolated points".)
   double min_keyframe_kept_share = 0.005;
 
   bool Check() const;
