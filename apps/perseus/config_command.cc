@@ -6,7 +6,6 @@
 
 #include "commands.h"
 #include "perseus/pipeline/run_config.h"
-#include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 #include "perseus/util/logging.h"
 
@@ -20,14 +19,7 @@ struct ConfigArgs {
 
 void Run(const ConfigArgs& a) {
   pipeline::PipelineOptions o;
-  if (!a.config.empty()) {
-    pipeline::ApplyRunConfig(a.config, &o);
-    try {
-      o.ValidateSettings();
-    } catch (const InputError& e) {
-      PERSEUS_THROW_INPUT("{}: {}", a.config, e.what());
-    }
-  }
+  if (!a.config.empty()) pipeline::ApplyRunConfig(a.config, &o);  // checks it too
   const std::string text = pipeline::FormatRunConfig(o);
   if (a.out.empty()) {
     std::fputs(text.c_str(), stdout);

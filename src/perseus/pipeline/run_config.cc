@@ -58,8 +58,8 @@ std::vector<Key> MakeKeys(const std::string& path) {
 
   // run
   add({"run", "mode",
-       "rgb (monocular) or rgbd (the depth prior inside BA). On the command line --depth implies "
-       "rgbd unless --mode is given.",
+       "rgb (monocular) or rgbd (the depth prior inside BA). For perseus run, --depth implies "
+       "rgbd unless --mode is given; perseus bench runs the modes of its --modes.",
        [path](const YAML::Node& n, PipelineOptions& o) {
          const std::string m = n.as<std::string>();
          PERSEUS_CHECK(m == "rgb" || m == "rgbd", "{}: run.mode: expected rgb or rgbd, found '{}'",
@@ -445,6 +445,7 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
   if (root.IsNull()) return;  // an empty file (or only comments) changes nothing
   PERSEUS_CHECK(root.IsMap(), "{}: expected a map of sections", path);
   const std::vector<Key> keys = MakeKeys(path);
+  std::vector<std::pair<const Key*, YAML::Node>> given;  // every key the file sets
   std::string section_names;
   for (const auto& s : Sections()) section_names += (section_names.empty() ? "" : ", ") + s.first;
   for (const auto& kv : root) {
@@ -471,7 +472,28 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
       } catch (const YAML::Exception&) {
         PERSEUS_THROW_INPUT("{}: '{}.{}' has a value of the wrong type", path, name, key);
       }
+      given.push_back({k, entry.second});
     }
+  }
+  // The file's settings over the defaults must make valid options; when they do not, the first
+  // key that is invalid on its own is named (the option structs' checks say only which struct).
+  auto check = [](const std::vector<std::pair<const Key*, YAML::Node>>& settings) {
+    PipelineOptions probe;
+    for (const auto& [k, node] : settings) k->read(node, probe);
+    probe.ValidateSettings();
+  };
+  try {
+    check(given);
+  } catch (const InputError& e) {
+    for (const auto& setting : given) {
+      try {
+        check({setting});
+      } catch (const InputError&) {
+        PERSEUS_THROW_INPUT("{}: '{}.{}: {}' is out of range", path, setting.first->section,
+                            setting.first->name, setting.first->write(*o));
+      }
+    }
+    PERSEUS_THROW_INPUT("{}: these settings together are invalid ({})", path, e.what());
   }
 }
 

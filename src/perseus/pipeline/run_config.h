@@ -19,8 +19,9 @@
 namespace perseus::pipeline {
 
 // Fills `options` from the file at `path`; keys the file does not give keep their value. An
-// unknown section or key, or a value of the wrong type or out of its range, is an InputError
-// naming the file and the key.
+// unknown section or key, a value of the wrong type, or one out of its range (the file's
+// settings over the defaults are checked as a run checks its options) is an InputError naming
+// the file and the key.
 void ApplyRunConfig(const std::string& path, PipelineOptions* options);
 
 // The configuration `options` amount to, as a file ApplyRunConfig reads back to the same

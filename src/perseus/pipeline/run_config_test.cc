@@ -96,6 +96,10 @@ TEST(RunConfig, MistakesNameTheFileAndTheKey) {
       ::testing::AllOf(HasSubstr(path),
                        HasSubstr("run.depth_kind: expected model or measured, found 'sensor'")));
   EXPECT_THAT(error_of("slam: [1, 2\n"), HasSubstr("not valid YAML"));
+  EXPECT_THAT(error_of("slam: {window: -3}\n"),
+              ::testing::AllOf(HasSubstr(path), HasSubstr("'slam.window: -3' is out of range")));
+  EXPECT_THAT(error_of("slam: {window: 20}\nmap: {output_stride: 0}\n"),
+              HasSubstr("'map.output_stride: 0' is out of range"));
 }
 
 // What FormatRunConfig writes is a run configuration that ApplyRunConfig reads back to the same
