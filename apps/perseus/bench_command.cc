@@ -49,6 +49,7 @@ struct BenchArgs {
   int sfm_every = 0;              // > 0: overrides the bench's SfM frame step
   std::string config;             // run configuration applied to every SLAM run
   std::string depth_under_water;  // depth card of the submerged sequences (empty: the in-air one)
+  bool true_depth_prior = false;  // RGB-D with each sequence's rendered true depth
 };
 
 void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
@@ -65,6 +66,7 @@ pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
   o.data_dir = a.data.empty() ? a.out + "/data" : a.data;
   o.models_dir = a.models;
   o.depth_under_water = a.depth_under_water;
+  o.true_depth_prior = a.true_depth_prior;
   o.difficulty = sim::ParseDifficulty(a.difficulty);
   o.frames_override = a.frames;
   o.modes = ParseModes(a.modes);
@@ -103,6 +105,9 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--config", a->config,
                   "Run configuration YAML applied to every SLAM run (as for run --config)");
   AddDepthUnderWaterOption(cmd, a.get());
+  cmd->add_flag("--true-depth-prior", a->true_depth_prior,
+                "RGB-D runs with each sequence's rendered true depth as a measured prior instead "
+                "of the depth model (what SLAM and the map reach when the depth is right)");
   cmd->callback([a] {
     pipeline::BenchOptions o = CommonOptions(*a);
     if (!a->sequences.empty()) {

@@ -40,7 +40,10 @@ bool BenchOptions::Check() const {
 namespace {
 
 const char* ModeName(SlamMode m) { return m == SlamMode::kRgb ? "RGB" : "RGB-D"; }
-const char* MethodName(const BenchRun& r) { return r.sfm ? "SfM" : ModeName(r.mode); }
+const char* MethodName(const BenchRun& r) {
+  if (r.sfm) return "SfM";
+  return r.mode == SlamMode::kRgbd && r.true_depth_prior ? "RGB-D true depth" : ModeName(r.mode);
+}
 
 std::string Stamp(const sim::SimulatorOptions& o) {
   return fmt::format(
@@ -181,6 +184,11 @@ std::string BenchDepthCardPath(const BenchOptions& options, const BenchSequence&
   return options.models_dir + "/perseus_depth.yaml";
 }
 
+std::string BenchDepthPrior(const BenchOptions& options, const BenchSequence& seq,
+                            const std::string& data_dir) {
+  return options.true_depth_prior ? data_dir + "/depth" : BenchDepthCardPath(options, seq);
+}
+
 sfm::SfmOptions BenchSfmOptions() {
   sfm::SfmOptions o;
   o.source.every = 5;
@@ -209,8 +217,10 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
       BenchRun run;
       run.sequence = seq;
       run.mode = mode;
-      run.run_dir = fmt::format("{}/{}-{}", options.out_dir, seq.name,
-                                mode == SlamMode::kRgb ? "rgb" : "rgbd");
+      run.true_depth_prior = mode == SlamMode::kRgbd && options.true_depth_prior;
+      run.run_dir = fmt::format("{}/{}-{}{}", options.out_dir, seq.name,
+                                mode == SlamMode::kRgb ? "rgb" : "rgbd",
+                                run.true_depth_prior ? "-true-depth" : "");
       if (!data_error.empty()) {
         run.error = data_error;
         runs.push_back(run);
@@ -222,7 +232,7 @@ std::vector<BenchRun> RunBench(const BenchOptions& options) {
         p.camera_path = BenchCameraPath(data, seq);
         p.segmentation = options.models_dir + "/perseus_seg_" + kind + ".yaml";
         p.mode = mode;
-        p.depth = mode == SlamMode::kRgbd ? BenchDepthCardPath(options, seq) : "";
+        p.depth = mode == SlamMode::kRgbd ? BenchDepthPrior(options, seq, data) : "";
         // The hand-eye calibration comes from a separate calibration session; the simulator's
         // hidden ee_from_cam stands in for its result.
         p.robot_log = data + "/robot.csv";

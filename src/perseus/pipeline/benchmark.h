@@ -54,6 +54,11 @@ struct BenchOptions {
   // perseus_depth.yaml, as in air. models/perseus_depth_water.yaml is trained for them: better
   // depth per frame, not (yet) better maps (models/README.md, "Under water").
   std::string depth_under_water;
+  // The RGB-D runs take each sequence's rendered true depth (its depth/ folder) as a measured
+  // prior in place of the depth model: what SLAM, the map and the registration reach when the
+  // depth is right, which separates their errors from the model's. The columns say "RGB-D true
+  // depth" and the runs go to <sequence>-rgbd-true-depth.
+  bool true_depth_prior = false;
   int width = 640, height = 480;
   sim::Difficulty difficulty = sim::Difficulty::kReal;
   int frames_override = 0;   // > 0: every sequence this long (quick runs)
@@ -69,11 +74,16 @@ struct BenchOptions {
 
 // The depth model card a sequence's RGB-D runs use (BenchOptions::depth_under_water).
 std::string BenchDepthCardPath(const BenchOptions& options, const BenchSequence& seq);
+// The depth prior of a sequence's RGB-D runs, rendered to `data_dir`: the model card, or with
+// BenchOptions::true_depth_prior the sequence's depth/ folder.
+std::string BenchDepthPrior(const BenchOptions& options, const BenchSequence& seq,
+                            const std::string& data_dir);
 
 struct BenchRun {
   BenchSequence sequence;
   SlamMode mode = SlamMode::kRgb;  // SLAM runs
   bool sfm = false;                // the SfM run of the sequence (mode unused)
+  bool true_depth_prior = false;   // RGB-D with the rendered true depth (BenchOptions)
   std::string run_dir;
   bool ok = false;
   std::string error;            // when !ok

@@ -47,6 +47,29 @@ TEST(BenchSequences, TheSubmergedOneRunsWithItsInWaterCalibration) {
   EXPECT_EQ(submerged, 1);
 }
 
+// With true_depth_prior every sequence's RGB-D runs take its rendered depth folder (a measured
+// prior) instead of a card, and their columns say so.
+TEST(BenchSequences, TheTrueDepthPriorIsEachSequencesRenderedDepth) {
+  BenchOptions options;
+  options.models_dir = "models";
+  options.depth_under_water = "models/perseus_depth_water.yaml";
+  for (const BenchSequence& seq : DefaultBenchSequences()) {
+    EXPECT_EQ(BenchDepthPrior(options, seq, "/data/" + seq.name), BenchDepthCardPath(options, seq));
+  }
+  options.true_depth_prior = true;
+  for (const BenchSequence& seq : DefaultBenchSequences()) {
+    EXPECT_EQ(BenchDepthPrior(options, seq, "/data/" + seq.name), "/data/" + seq.name + "/depth");
+  }
+  BenchRun rgbd, rgb;
+  rgbd.sequence = rgb.sequence = DefaultBenchSequences()[0];
+  rgbd.mode = SlamMode::kRgbd;
+  rgbd.true_depth_prior = true;
+  rgb.mode = SlamMode::kRgb;
+  const std::string table = FormatBenchTables({rgb, rgbd});
+  EXPECT_THAT(table, HasSubstr(rgbd.sequence.name + " RGB-D true depth"));
+  EXPECT_THAT(table, HasSubstr(rgb.sequence.name + " RGB "));
+}
+
 // Mean relative error of a depth card's prediction on a dataset's frames, preprocessed through
 // the calibration `camera` as perseus run does (the rectified camera given to the model), inside
 // the aperture and where the true depth is in (0.5, 200) mm.
