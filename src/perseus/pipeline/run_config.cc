@@ -1,11 +1,13 @@
 #include "perseus/pipeline/run_config.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <sstream>
 #include <type_traits>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <yaml-cpp/yaml.h>
 
 #include "perseus/util/check.h"
@@ -52,7 +54,9 @@ Key Field(std::string section, std::string name, std::string doc, Get get) {
   return k;
 }
 
-std::vector<Key> MakeKeys(const std::string& path) {
+// Every key, in the order FormatRunConfig writes them. A reader's own errors (a value of the
+// right type but not one of those allowed) name the key; ApplyRunConfig adds the file.
+std::vector<Key> MakeKeys() {
   std::vector<Key> keys;
   auto add = [&](Key k) { keys.push_back(std::move(k)); };
 
@@ -60,10 +64,9 @@ std::vector<Key> MakeKeys(const std::string& path) {
   add({"run", "mode",
        "rgb (monocular) or rgbd (the depth prior inside BA). For perseus run, --depth implies "
        "rgbd unless --mode is given; perseus bench runs the modes of its --modes.",
-       [path](const YAML::Node& n, PipelineOptions& o) {
+       [](const YAML::Node& n, PipelineOptions& o) {
          const std::string m = n.as<std::string>();
-         PERSEUS_CHECK(m == "rgb" || m == "rgbd", "{}: run.mode: expected rgb or rgbd, found '{}'",
-                       path, m);
+         PERSEUS_CHECK(m == "rgb" || m == "rgbd", "run.mode: expected rgb or rgbd, found '{}'", m);
          o.mode = m == "rgb" ? SlamMode::kRgb : SlamMode::kRgbd;
        },
        [](const PipelineOptions& o) {
@@ -73,8 +76,8 @@ std::vector<Key> MakeKeys(const std::string& path) {
        "What the depth prior is: model (a learned model's prediction: its scale flickers from "
        "frame to frame) or measured (a depth sensor, stereo, a simulator's depth: one scale, the "
        "right shape). Unset: model for a model card, measured for a folder of depth maps.",
-       [path](const YAML::Node& n, PipelineOptions& o) {
-         o.depth_kind = ParseDepthKind(n.as<std::string>(), path + ": run.depth_kind");
+       [](const YAML::Node& n, PipelineOptions& o) {
+         o.depth_kind = ParseDepthKind(n.as<std::string>(), "run.depth_kind");
        },
        [](const PipelineOptions& o) {
          if (!o.depth_kind) return std::string();
@@ -399,6 +402,11 @@ std::vector<Key> MakeKeys(const std::string& path) {
   return keys;
 }
 
+const std::vector<Key>& Keys() {
+  static const std::vector<Key> keys = MakeKeys();
+  return keys;
+}
+
 const std::vector<std::pair<std::string, std::string>>& Sections() {
   static const std::vector<std::pair<std::string, std::string>> sections = {
       {"run", "What runs: the mode, the depth prior's kind, threads, which frames."},
@@ -444,33 +452,34 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
   }
   if (root.IsNull()) return;  // an empty file (or only comments) changes nothing
   PERSEUS_CHECK(root.IsMap(), "{}: expected a map of sections", path);
-  const std::vector<Key> keys = MakeKeys(path);
   std::vector<std::pair<const Key*, YAML::Node>> given;  // every key the file sets
-  std::string section_names;
-  for (const auto& s : Sections()) section_names += (section_names.empty() ? "" : ", ") + s.first;
+  std::vector<std::string> section_names;
+  for (const auto& s : Sections()) section_names.push_back(s.first);
   for (const auto& kv : root) {
     const std::string name = kv.first.as<std::string>();
-    bool known = false;
-    for (const auto& s : Sections()) known = known || s.first == name;
-    PERSEUS_CHECK(known, "{}: unknown section '{}' (known: {})", path, name, section_names);
+    PERSEUS_CHECK(
+        std::find(section_names.begin(), section_names.end(), name) != section_names.end(),
+        "{}: unknown section '{}' (known: {})", path, name, fmt::join(section_names, ", "));
     const YAML::Node& node = kv.second;
     if (node.IsNull()) continue;  // "slam:" with nothing under it
     PERSEUS_CHECK(node.IsMap(), "{}: '{}' must be a map", path, name);
     for (const auto& entry : node) {
       const std::string key = entry.first.as<std::string>();
       const Key* k = nullptr;
-      std::string known_keys;
-      for (const Key& candidate : keys) {
+      std::vector<std::string> known_keys;
+      for (const Key& candidate : Keys()) {
         if (candidate.section != name) continue;
         if (candidate.name == key) k = &candidate;
-        known_keys += (known_keys.empty() ? "" : ", ") + candidate.name;
+        known_keys.push_back(candidate.name);
       }
       PERSEUS_CHECK(k != nullptr, "{}: unknown key '{}.{}' (known: {})", path, name, key,
-                    known_keys);
+                    fmt::join(known_keys, ", "));
       try {
         k->read(entry.second, *o);
       } catch (const YAML::Exception&) {
         PERSEUS_THROW_INPUT("{}: '{}.{}' has a value of the wrong type", path, name, key);
+      } catch (const InputError& e) {
+        PERSEUS_THROW_INPUT("{}: {}", path, e.what());
       }
       given.push_back({k, entry.second});
     }
@@ -498,7 +507,6 @@ void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
 }
 
 std::string FormatRunConfig(const PipelineOptions& options) {
-  const std::vector<Key> keys = MakeKeys("");
   std::string out =
       "# PERSEUS run configuration: perseus run --config FILE (or perseus bench --config FILE).\n"
       "# Every key with its value; a file may give any subset of them, the rest keep their\n"
@@ -506,7 +514,7 @@ std::string FormatRunConfig(const PipelineOptions& options) {
       "# this (with --config FILE: the defaults with FILE applied).\n";
   for (const auto& [section, doc] : Sections()) {
     out += "\n" + Comment(doc, "") + section + ":\n";
-    for (const Key& k : keys) {
+    for (const Key& k : Keys()) {
       if (k.section != section) continue;
       out += Comment(k.doc, "  ");
       const std::string value = k.write(options);
@@ -518,7 +526,7 @@ std::string FormatRunConfig(const PipelineOptions& options) {
 
 std::vector<std::string> RunConfigKeys() {
   std::vector<std::string> out;
-  for (const Key& k : MakeKeys("")) out.push_back(k.section + "." + k.name);
+  for (const Key& k : Keys()) out.push_back(k.section + "." + k.name);
   return out;
 }
 
