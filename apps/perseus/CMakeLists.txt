@@ -30,4 +30,21 @@ if(PERSEUS_BUILD_TESTS)
     COMMAND perseus config --config ${CMAKE_CURRENT_BINARY_DIR}/bad_config.yaml)
   set_tests_properties(cli_config_bad_key_fails PROPERTIES
     PASS_REGULAR_EXPRESSION "bad_config.yaml: unknown key 'slam.windw'")
+  # Values out of range on the command line are refused before anything runs, naming the flag
+  # (they used to be ignored, --window -3, or reported as "invalid SLAM options").
+  set(PERSEUS_RUN_REQUIRED --input x --camera x --out ${CMAKE_CURRENT_BINARY_DIR}/never)
+  foreach(bad "window;-3;--window: Value -3 not in range 3 to 1000"
+              "window;2;--window: Value 2 not in range 3"
+              "size;100;--size: 100 is not a multiple of 8" "size;-8;--size: -8 is not > 0"
+              "photometric;-0.5;--photometric: -0.5 is not >= 0" "every;0;--every: 0 is not > 0"
+              "every;two;--every: two is not a number" "max-frames;-2;--max-frames: -2 is not >= -1"
+              "prior-holes;1;--prior-holes: 1 is not in")
+    list(GET bad 0 flag)
+    list(GET bad 1 value)
+    list(GET bad 2 expected)
+    add_test(NAME cli_run_bad_${flag}_${value}_fails
+      COMMAND perseus run ${PERSEUS_RUN_REQUIRED} --${flag} ${value})
+    set_tests_properties(cli_run_bad_${flag}_${value}_fails PROPERTIES
+      PASS_REGULAR_EXPRESSION "${expected}")
+  endforeach()
 endif()

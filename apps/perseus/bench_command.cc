@@ -99,9 +99,11 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
   cmd->add_option("--difficulty", a->difficulty, "Rendering: easy, real or hard")
       ->capture_default_str();
-  cmd->add_option("--frames", a->frames, "Override every sequence's length (quick runs)");
+  cmd->add_option("--frames", a->frames, "Override every sequence's length (quick runs)")
+      ->check(GreaterThan(0));
   cmd->add_flag("--no-sfm", a->no_sfm, "Skip the structure-from-motion (COLMAP) column");
-  cmd->add_option("--sfm-every", a->sfm_every, "SfM: use every N-th frame (default 5)");
+  cmd->add_option("--sfm-every", a->sfm_every, "SfM: use every N-th frame (default 5)")
+      ->check(GreaterThan(0));
   cmd->add_option("--config", a->config,
                   "Run configuration YAML applied to every SLAM run (as for run --config)");
   AddDepthUnderWaterOption(cmd, a.get());
@@ -147,7 +149,9 @@ void AddDemoCommand(CLI::App& app) {
   AddDepthUnderWaterOption(cmd, a.get());
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--models", a->models, "Folder of the demo model cards")->capture_default_str();
-  cmd->add_option("--frames", a->frames, "Frames to render (30 fps)")->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames to render (30 fps)")
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
   cmd->callback([a, phantom, submerged] {
     pipeline::BenchOptions o = CommonOptions(*a);

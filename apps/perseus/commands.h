@@ -2,9 +2,30 @@
 // parses nothing itself (CLI11 fills an options struct) and calls the library. Keep these thin.
 #pragma once
 
+#include <cstdlib>
+#include <string>
+
+#include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
 namespace perseus::cli {
+
+// Range checks for numeric options whose messages read as a user would write them ("--every: 0
+// is not > 0"; CLI11's own PositiveNumber prints the largest double as its upper bound).
+inline CLI::Validator NumberCheck(double bound, bool strict) {
+  const std::string op = strict ? ">" : ">=";
+  return CLI::Validator(
+      [bound, strict, op](std::string& value) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(value.c_str(), &end);
+        if (end == value.c_str() || *end != '\0') return fmt::format("{} is not a number", value);
+        return (strict ? v > bound : v >= bound) ? ""
+                                                 : fmt::format("{} is not {} {}", value, op, bound);
+      },
+      fmt::format("{} {}", op, bound));
+}
+inline CLI::Validator GreaterThan(double bound) { return NumberCheck(bound, true); }
+inline CLI::Validator AtLeast(double bound) { return NumberCheck(bound, false); }
 
 void AddCameraCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);

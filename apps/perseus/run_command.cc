@@ -3,8 +3,11 @@
 // The outputs and their frames are described in perseus/pipeline/pipeline.h.
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "commands.h"
 #include "perseus/pipeline/pipeline.h"
@@ -13,6 +16,22 @@
 
 namespace perseus::cli {
 namespace {
+
+// --size: the SLAM grid cells are 8 px.
+const CLI::Validator kMultipleOf8(
+    [](std::string& value) -> std::string {
+      const long v = std::strtol(value.c_str(), nullptr, 10);
+      return v % 8 == 0 ? "" : fmt::format("{} is not a multiple of 8", value);
+    },
+    "MULTIPLE OF 8");
+
+// --prior-holes: a share in [0, 1).
+const CLI::Validator kUnitInterval(
+    [](std::string& value) -> std::string {
+      const double v = std::strtod(value.c_str(), nullptr);
+      return v >= 0 && v < 1 ? "" : fmt::format("{} is not in [0, 1)", value);
+    },
+    "IN [0, 1)");
 
 struct RunArgs {
   pipeline::PipelineOptions options;
@@ -86,29 +105,39 @@ void AddRunCommand(CLI::App& app) {
                   "What the depth prior is: model (a learned model's prediction; the default for a "
                   "model card) or measured (a depth sensor, stereo; the default for a folder)");
   cmd->add_option("--depth-scale", o.depth_png_scale_mm, "mm per unit of 16-bit depth PNGs")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--mode", a->mode, "rgb (monocular) or rgbd (with the depth prior)");
   cmd->add_option("--robot", o.robot_log, "Robot log base_from_ee (CSV or TUM)");
   cmd->add_option("--handeye", o.handeye, "Hand-eye calibration YAML (ee_from_cam)");
   cmd->add_option("--config", a->config,
                   "Run configuration YAML (perseus config prints every key)");
-  cmd->add_option("--size", a->size, "SLAM input size in pixels (multiple of 8; default 384)");
+  cmd->add_option("--size", a->size, "SLAM input size in pixels (multiple of 8; default 384)")
+      ->check(GreaterThan(0) & kMultipleOf8);
   cmd->add_option("--circle", a->circle, "Endoscope border: auto (default), none, or CX,CY,R");
-  a->every_option =
-      cmd->add_option("--every", a->every, "Use every N-th frame")->capture_default_str();
+  a->every_option = cmd->add_option("--every", a->every, "Use every N-th frame")
+                        ->capture_default_str()
+                        ->check(GreaterThan(0));
   a->max_frames_option =
-      cmd->add_option("--max-frames", a->max_frames, "Stop after this many frames");
+      cmd->add_option("--max-frames", a->max_frames, "Stop after this many frames (-1: all)")
+          ->check(AtLeast(-1));
   cmd->add_flag("--threaded", a->threaded,
                 "Capture/preprocess/models in one thread, SLAM in another (live input)");
-  cmd->add_option("--window", a->window, "Frontend window in keyframes");
-  cmd->add_option("--photometric", a->photometric, "Weight of the dense photometric BA term");
+  cmd->add_option("--window", a->window, "Frontend window in keyframes (at least 3)")
+      ->check(CLI::Range(3, 1000));
+  cmd->add_option("--photometric", a->photometric,
+                  "Weight of the dense photometric BA term (0: off)")
+      ->check(AtLeast(0));
   cmd->add_flag("--no-global-ba", a->no_global_ba, "Skip the global BA at the end");
   cmd->add_option("--prior-noise", o.prior_noise,
-                  "Testing: smooth relative noise added to the depth prior (e.g. 0.05)");
+                  "Testing: smooth relative noise added to the depth prior (e.g. 0.05)")
+      ->check(AtLeast(0));
   cmd->add_option("--prior-scale", o.prior_scale,
-                  "Testing: global scale error of the depth prior (e.g. 1.03)");
+                  "Testing: global scale error of the depth prior (e.g. 1.03)")
+      ->check(GreaterThan(0));
   cmd->add_option("--prior-holes", o.prior_holes,
-                  "Testing: share of the depth prior's pixels made missing, in blobs (e.g. 0.3)");
+                  "Testing: share of the depth prior's pixels made missing, in blobs (e.g. 0.3)")
+      ->check(kUnitInterval);
   cmd->add_option("--seed", o.prior_seed, "Seed of the prior corruption");
   cmd->add_option("--eval-depth", o.gt_depth,
                   "Ground-truth depth folder (raw geometry): report the keyframe depth error");
