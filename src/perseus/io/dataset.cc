@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "perseus/io/yaml_file.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 
@@ -39,12 +40,7 @@ std::map<std::string, std::string> FilesByStem(const std::string& dir) {
 // meta.yaml: a few known fields; everything else is kept for the generator's own use.
 DatasetMeta ReadMeta(const std::string& path) {
   DatasetMeta meta;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not valid YAML ({})", path, e.what());
-  }
+  const YAML::Node root = LoadYamlFile(path, "dataset description");
   if (!root.IsMap()) {
     if (root.IsNull()) return meta;
     PERSEUS_THROW_INPUT("{}: expected a YAML mapping at the top level", path);

@@ -6,6 +6,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "perseus/io/yaml_file.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 
@@ -180,13 +181,7 @@ void ModelCard::Validate() const {
 }
 
 ModelCard ReadModelCard(const std::string& path) {
-  CheckFileExists(path, "model card");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not a valid YAML model card: {}", path, e.what());
-  }
+  const YAML::Node root = LoadYamlFile(path, "model card");
   PERSEUS_CHECK(root.IsMap(), "{}: expected a YAML map (a model card), found something else", path);
   const CardReader r(path);
   ModelCard card;

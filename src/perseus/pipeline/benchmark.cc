@@ -7,8 +7,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include <yaml-cpp/yaml.h>
-
+#include "perseus/eval/placement.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/io/transform_io.h"
 #include "perseus/util/check.h"
@@ -75,27 +74,6 @@ std::string EnsureDataset(const BenchSequence& seq, const BenchOptions& options)
   return dir;
 }
 
-// The simulator's base_from_ct (meta.yaml, a YAML list of rows under robot:).
-SE3 ReadBaseFromCt(const std::string& meta_path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(meta_path);
-  } catch (const YAML::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not valid YAML ({})", meta_path, e.what());
-  }
-  YAML::Node m = root["robot"]["base_from_ct"];
-  if (!m) m = root["base_from_ct"];
-  PERSEUS_CHECK(m && m.IsSequence() && m.size() == 4, "{}: missing field robot.base_from_ct (4x4)",
-                meta_path);
-  Eigen::Matrix4d T;
-  for (int r = 0; r < 4; ++r) {
-    PERSEUS_CHECK(m[r].IsSequence() && m[r].size() == 4, "{}: base_from_ct row {} is not 4 numbers",
-                  meta_path, r);
-    for (int c = 0; c < 4; ++c) T(r, c) = m[r][c].as<double>();
-  }
-  return SE3::FromMatrix(T);
-}
-
 std::string Fmt(double v, int decimals) { return fmt::format("{:.{}f}", v, decimals); }
 
 // Scores a finished run folder against the sequence's CT exactly as for every method: the map is
@@ -105,8 +83,10 @@ void EvaluateBenchRun(const std::string& data, BenchRun* run) {
       fmt::format("{} {}", run->sequence.name, MethodName(*run)), run->run_dir);
   in.masks_dir = run->run_dir + "/gt_masks";
   in.registration_path = run->run_dir + "/ct_from_map.yaml";
-  WriteTransformYaml(in.registration_path, "ct_from_map",
-                     ReadBaseFromCt(data + "/meta.yaml").Inverse().Matrix());
+  // The map is in the robot base frame; the simulator's meta.yaml has base_from_ct (rigid).
+  WriteTransformYaml(
+      in.registration_path, "ct_from_map",
+      eval::ReadSimilarityYaml(data + "/meta.yaml", "base_from_ct", /*invert=*/true).Matrix());
   eval::ReferenceInputs ref_in;
   ref_in.ct_path = data + "/ct_surface.ply";
   ref_in.ct_target_path = data + "/ct_target.ply";

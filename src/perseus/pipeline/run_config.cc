@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 #include <yaml-cpp/yaml.h>
 
+#include "perseus/io/yaml_file.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 
@@ -443,13 +444,7 @@ std::string Comment(const std::string& text, const std::string& indent) {
 }  // namespace
 
 void ApplyRunConfig(const std::string& path, PipelineOptions* o) {
-  CheckFileExists(path, "run configuration");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    PERSEUS_THROW_INPUT("{}: not valid YAML ({})", path, e.what());
-  }
+  const YAML::Node root = LoadYamlFile(path, "run configuration");
   if (root.IsNull()) return;  // an empty file (or only comments) changes nothing
   PERSEUS_CHECK(root.IsMap(), "{}: expected a map of sections", path);
   std::vector<std::pair<const Key*, YAML::Node>> given;  // every key the file sets

@@ -95,7 +95,7 @@ TEST(RunConfig, MistakesNameTheFileAndTheKey) {
       error_of("run: {depth_kind: sensor}\n"),
       ::testing::AllOf(HasSubstr(path),
                        HasSubstr("run.depth_kind: expected model or measured, found 'sensor'")));
-  EXPECT_THAT(error_of("slam: [1, 2\n"), HasSubstr("not valid YAML"));
+  EXPECT_THAT(error_of("slam: [1, 2\n"), HasSubstr("not a valid YAML run configuration"));
   EXPECT_THAT(error_of("slam: {window: -3}\n"),
               ::testing::AllOf(HasSubstr(path), HasSubstr("'slam.window: -3' is out of range")));
   EXPECT_THAT(error_of("slam: {window: 20}\nmap: {output_stride: 0}\n"),
