@@ -69,6 +69,13 @@ class DisSearch {
     dis_ = cv::DISOpticalFlow::create(options_.dis_preset);
     dis_->setUseMeanNormalization(options_.mean_normalization);
     dis_->setUseSpatialPropagation(true);
+    if (options_.dis_finest_scale >= 0) dis_->setFinestScale(options_.dis_finest_scale);
+    if (options_.dis_patch_size >= 0) dis_->setPatchSize(options_.dis_patch_size);
+    if (options_.dis_patch_stride >= 0) dis_->setPatchStride(options_.dis_patch_stride);
+    if (options_.dis_gradient_descent_iterations >= 0)
+      dis_->setGradientDescentIterations(options_.dis_gradient_descent_iterations);
+    if (options_.dis_variational_iterations >= 0)
+      dis_->setVariationalRefinementIterations(options_.dis_variational_iterations);
     holds_initial_flow_ = false;
   }
 
@@ -336,7 +343,11 @@ bool CorrespondenceOptions::Check() const {
          light_falloff_gamma >= 0 && light_falloff_blur >= 0 && photometric_sigma > 0 &&
          local_mean_window >= 3 && local_mean_window % 2 == 1 && specular_threshold > 0 &&
          border_px >= 0 && gradient_floor > 0 && dark_level >= 0 && dark_level <= 255 &&
-         dark_radius >= 0;
+         dark_radius >= 0 && dis_finest_scale >= -1 &&
+         (dis_patch_size == -1 || dis_patch_size >= 2) &&
+         (dis_patch_stride == -1 || dis_patch_stride >= 1) &&
+         (dis_gradient_descent_iterations == -1 || dis_gradient_descent_iterations >= 1) &&
+         dis_variational_iterations >= -1;
 }
 
 CorrespondenceFrame MakeCorrespondenceFrame(const cv::Mat& image, const cv::Mat& valid,

@@ -35,6 +35,14 @@ struct CorrespondenceOptions {
   int work_stride = 4;
   // OpenCV DIS preset: 0 ultrafast, 1 fast, 2 medium (medium: 0.25 px one frame apart, 3 ms).
   int dis_preset = 2;
+  // Overrides of the preset's DIS parameters (-1: the preset's): the finest pyramid level (0 =
+  // the working resolution), the patch size, its stride, gradient-descent iterations per patch
+  // and variational refinement iterations.
+  int dis_finest_scale = -1;
+  int dis_patch_size = -1;
+  int dis_patch_stride = -1;
+  int dis_gradient_descent_iterations = -1;
+  int dis_variational_iterations = -1;
   // Patch mean normalisation (the light moves with the camera).
   bool mean_normalization = true;
   // > 0: the flow runs on each image divided by its own Gaussian-blurred self (sigma in working

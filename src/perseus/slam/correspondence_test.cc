@@ -127,6 +127,38 @@ TEST(FlowCorrespondence, ExactGeometryGivesExactTargets) {
   EXPECT_GT(m.confident_fraction, 0.6);
 }
 
+// The DIS parameters can be set one by one over the preset (the flow-bias tool sweeps them): the
+// targets change, and stay exact on a clean pair; values DIS cannot take are refused.
+TEST(FlowCorrespondence, DisOverridesReachTheFlowAndKeepItExact) {
+  Rng rng = testing::TestRng();
+  const Pair p = MakePair(rng, SE3(so3::Exp(Vec3(0.01, -0.02, 0.01)), Vec3(0.1, 0.05, 0.3)));
+  const auto truth = PredictTargets(p.grid, p.T0, p.T1, p.rho0.data());
+  auto measure = [&](const CorrespondenceOptions& o) {
+    EXPECT_TRUE(o.Check());
+    auto est = CreateFlowCorrespondence(p.grid, o);
+    const CorrespondenceFrame f0 = MakeCorrespondenceFrame(p.img0, cv::Mat(), p.grid, o);
+    const CorrespondenceFrame f1 = MakeCorrespondenceFrame(p.img1, cv::Mat(), p.grid, o);
+    return est->Estimate(f0, f1, p.T0, p.T1, p.rho0.data());
+  };
+  CorrespondenceOptions preset, tuned;
+  tuned.dis_finest_scale = 0;
+  tuned.dis_patch_size = 6;
+  tuned.dis_variational_iterations = 0;
+  const EdgeMeasurement a = measure(preset), b = measure(tuned);
+  double largest_change = 0;
+  for (size_t k = 0; k < a.target.size(); ++k)
+    if (a.target[k].allFinite() && b.target[k].allFinite())
+      largest_change = std::max<double>(largest_change, (a.target[k] - b.target[k]).norm());
+  EXPECT_GT(largest_change, 1e-3);
+  EXPECT_LT(TargetErrors(b, truth).median, 0.05);
+  CorrespondenceOptions bad;
+  bad.dis_patch_size = 1;
+  EXPECT_FALSE(bad.Check());
+  bad = CorrespondenceOptions();
+  bad.dis_finest_scale = -2;
+  EXPECT_FALSE(bad.Check());
+}
+
 TEST(FlowCorrespondence, WarpFlowComposeCorrectsAWrongPrediction) {
   // Forward motion of 10% of the depth (mostly zoom) with a prediction off by 15% in scale plus a
   // smooth error: the composed targets must be far better than the prediction.

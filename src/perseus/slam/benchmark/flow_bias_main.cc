@@ -12,7 +12,8 @@
 //   (a negative GAP: pairs back in time, the frame later than the one it is matched against)
 //   keys: sigma (flow_normalization_sigma), preset (dis_preset), falloff_gamma
 //         (light_falloff_gamma, 0 = off), work_stride (working pixels per grid pixel),
-//         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px),
+//         cell_correction (0/1), border_px, fb_threshold (fb_threshold_px), the DIS overrides
+//         finest_scale, patch_size, patch_stride, gd_iterations, variational_iterations,
 //         far_mm, far_scale: the cells whose true depth is beyond far_mm are given far_scale times
 //         their true inverse depth (a geometry wrong there, as a run's can be in the unlit
 //         lumen), and a line per pair says what the flow measures of them: their weight, how far
@@ -71,7 +72,8 @@ int Run(int argc, char** argv) {
         stderr,
         "usage: %s DATA [GAP=10] [STEP=20] [sigma=S] [preset=P] "
         "[falloff_gamma=G] [work_stride=S] [cell_correction=0|1] [border_px=B] [fb_threshold=F] "
-        "[far_mm=D far_scale=K]\n",
+        "[finest_scale=L] [patch_size=P] [patch_stride=S] [gd_iterations=N] "
+        "[variational_iterations=N] [far_mm=D far_scale=K]\n",
         argv[0]);
     return 2;
   }
@@ -102,6 +104,16 @@ int Run(int argc, char** argv) {
       far_mm = std::stod(value);
     } else if (key == "far_scale") {
       far_scale = std::stod(value);
+    } else if (key == "finest_scale") {
+      co.dis_finest_scale = std::stoi(value);
+    } else if (key == "patch_size") {
+      co.dis_patch_size = std::stoi(value);
+    } else if (key == "patch_stride") {
+      co.dis_patch_stride = std::stoi(value);
+    } else if (key == "gd_iterations") {
+      co.dis_gradient_descent_iterations = std::stoi(value);
+    } else if (key == "variational_iterations") {
+      co.dis_variational_iterations = std::stoi(value);
     } else if (key == "cell_correction") {
       co.cell_mean_correction = std::stoi(value) != 0;
     } else {
