@@ -25,13 +25,13 @@ const CLI::Validator kMultipleOf8(
     },
     "MULTIPLE OF 8");
 
-// --prior-holes: a share in [0, 1).
-const CLI::Validator kUnitInterval(
+// --prior-holes: a share in [0, 1) (AtLeast(0) first says when it is not a number).
+const CLI::Validator kBelowOne(
     [](std::string& value) -> std::string {
-      const double v = std::strtod(value.c_str(), nullptr);
-      return v >= 0 && v < 1 ? "" : fmt::format("{} is not in [0, 1)", value);
+      return std::strtod(value.c_str(), nullptr) < 1 ? ""
+                                                     : fmt::format("{} is not in [0, 1)", value);
     },
-    "IN [0, 1)");
+    "< 1");
 
 struct RunArgs {
   pipeline::PipelineOptions options;
@@ -137,7 +137,7 @@ void AddRunCommand(CLI::App& app) {
       ->check(GreaterThan(0));
   cmd->add_option("--prior-holes", o.prior_holes,
                   "Testing: share of the depth prior's pixels made missing, in blobs (e.g. 0.3)")
-      ->check(kUnitInterval);
+      ->check(AtLeast(0) & kBelowOne);
   cmd->add_option("--seed", o.prior_seed, "Seed of the prior corruption");
   cmd->add_option("--eval-depth", o.gt_depth,
                   "Ground-truth depth folder (raw geometry): report the keyframe depth error");

@@ -109,7 +109,8 @@ TEST(Dataset, ClearErrors) {
   EXPECT_EQ(Dataset::Open(dir).timestamps()[1], 540'000'000LL);
   // A broken meta.yaml.
   std::ofstream(dir + "/meta.yaml") << "fps: [unclosed\n";
-  EXPECT_THAT(ErrorOf([&] { Dataset::Open(dir); }), HasSubstr("meta.yaml: not a valid YAML dataset description"));
+  EXPECT_THAT(ErrorOf([&] { Dataset::Open(dir); }),
+              HasSubstr("meta.yaml: not a valid YAML dataset description"));
   std::ofstream(dir + "/meta.yaml") << "fps: fast\n";
   EXPECT_THAT(ErrorOf([&] { Dataset::Open(dir); }),
               HasSubstr("meta.yaml: field 'fps' must be a number, found 'fast'"));
