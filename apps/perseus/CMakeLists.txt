@@ -47,4 +47,24 @@ if(PERSEUS_BUILD_TESTS)
     set_tests_properties(cli_run_bad_${flag}_${value}_fails PROPERTIES
       PASS_REGULAR_EXPRESSION "${expected}")
   endforeach()
+  # The same for the other subcommands (the required inputs need only exist: the check comes first).
+  set(PERSEUS_ANY_FILE ${PROJECT_SOURCE_DIR}/README.md)
+  add_test(NAME cli_infer_bad_every_fails
+    COMMAND perseus infer --model x --input x --out ${CMAKE_CURRENT_BINARY_DIR}/never --every 0)
+  set_tests_properties(cli_infer_bad_every_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--every: 0 is not > 0")
+  add_test(NAME cli_calibrate_bad_square_fails
+    COMMAND perseus calibrate --images x -o ${CMAKE_CURRENT_BINARY_DIR}/never.yaml --square -1)
+  set_tests_properties(cli_calibrate_bad_square_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--square: -1 is not > 0")
+  add_test(NAME cli_handeye_bad_max_gap_fails
+    COMMAND perseus handeye --robot x --poses x -o ${CMAKE_CURRENT_BINARY_DIR}/never.yaml
+            --max-gap 0)
+  set_tests_properties(cli_handeye_bad_max_gap_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--max-gap: 0 is not > 0")
+  add_test(NAME cli_eval_bad_coverage_threshold_fails
+    COMMAND perseus eval --map ${PERSEUS_ANY_FILE} --ct ${PERSEUS_ANY_FILE}
+            --out ${CMAKE_CURRENT_BINARY_DIR}/never --coverage-threshold 0)
+  set_tests_properties(cli_eval_bad_coverage_threshold_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--coverage-threshold: 0 is not > 0")
 endif()

@@ -141,10 +141,12 @@ void AddCalibrateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--board", args->board,
                   "Inner corners COLSxROWS, e.g. 9x6 (default: the dataset's meta.yaml)");
-  cmd->add_option("--square", args->square, "Square size in mm (default: the dataset's meta.yaml)");
+  cmd->add_option("--square", args->square, "Square size in mm (default: the dataset's meta.yaml)")
+      ->check(GreaterThan(0));
   cmd->add_option("--model", args->model, "Lens model: fisheye or pinhole")->capture_default_str();
   cmd->add_option("--every", args->every, "Use every N-th image or video frame")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--circle", args->circle,
                   "Endoscope aperture for the coverage: auto, none, or CX,CY,R (px)")
       ->capture_default_str();

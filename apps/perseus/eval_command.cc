@@ -189,19 +189,23 @@ void AddEvalCommand(CLI::App& app) {
                 "frame)");
   cmd->add_option("--icp-max-scale-change", a->options.icp.max_scale_change,
                   "ICP keeps the scale within this factor of its start")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(1));
   cmd->add_flag(
       "--icp-rigid", [a](int64_t) { a->options.icp.with_scale = false; },
       "ICP without scale (for a map that is already metric)");
   cmd->add_option("--icp-max-distance", a->options.icp.max_correspondence_distance,
                   "ICP correspondence distance in mm (must cover the initial error)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--icp-final-distance", a->options.icp.final_correspondence_distance,
                   "ICP final correspondence distance in mm (0: same as max)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0));
   cmd->add_option("--coverage-threshold", a->options.surface.coverage_threshold_mm,
                   "A CT point is covered with a reconstructed point within this distance (mm)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_flag("--point-to-plane", a->options.surface.point_to_plane,
                 "Distances to the nearest CT point's tangent plane (needs CT normals)");
   cmd->add_option("--trajectory-align", a->trajectory_align, "ATE alignment: sim3 or se3")
@@ -211,16 +215,19 @@ void AddEvalCommand(CLI::App& app) {
       ->check(CLI::IsMember({"interpolate", "nearest"}))
       ->capture_default_str();
   cmd->add_option("--max-dt-ms", a->max_dt_ms, "Largest time difference for nearest association")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0));
   cmd->add_option("--rpe-delta", a->options.trajectory.rpe_delta,
                   "RPE over poses this many pairs apart")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--target-labels", a->target_labels,
                   "Mask labels that count as target (default: any non-zero)")
       ->delimiter(',');
   cmd->add_option("--heatmap-max", a->options.heatmap.max_mm,
                   "Distance (mm) shown in the reddest colour of the heat maps")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--out", a->out_dir,
                   "Output folder: eval.json, table.md, <run>_heatmap.ply and <run>_heatmap.png");
   cmd->callback([a] { Run(*a); });

@@ -125,10 +125,12 @@ void AddHandEyeCommand(CLI::App& app) {
   cmd->add_option("--camera", args->camera, "Camera calibration YAML (with --checkerboard)");
   cmd->add_option("--board", args->board,
                   "Inner corners COLSxROWS (default: the dataset's meta.yaml)");
-  cmd->add_option("--square", args->square, "Square size in mm (default: the dataset's meta.yaml)");
+  cmd->add_option("--square", args->square, "Square size in mm (default: the dataset's meta.yaml)")
+      ->check(GreaterThan(0));
   cmd->add_option("--max-rms", args->max_rms_px,
                   "Drop views whose corners reproject worse than this (px)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("-o,--out", args->out, "Output YAML (ee_from_cam and residuals)")
       ->capture_default_str();
   cmd->add_flag("--scale", args->scale,
@@ -136,10 +138,12 @@ void AddHandEyeCommand(CLI::App& app) {
   cmd->add_option("--time-offset", args->time_offset_s, "Robot clock minus camera clock, seconds")
       ->capture_default_str();
   cmd->add_option("--max-gap", args->options.max_pair_gap, "Pair each pose with the next N poses")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--min-rotation", args->options.min_pair_rotation_deg,
                   "Ignore motion pairs rotating less than this (deg)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0));
   cmd->callback([args] { RunHandEye(*args); });
 }
 

@@ -234,10 +234,11 @@ void AddInferCommand(CLI::App& app) {
   cmd->add_flag("--rectified", o->rectified,
                 "With --camera: keep the preprocessed geometry instead of mapping back");
   cmd->add_option("--out", o->out, "Output folder")->required();
-  cmd->add_option("--threads", o->threads, "Inference threads (default 2)");
+  cmd->add_option("--threads", o->threads, "Inference threads (default 2)")->check(GreaterThan(0));
   cmd->add_option("--every", o->every, "Process every n-th frame (default 1)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-frames", o->max_frames, "Stop after this many frames");
+      ->check(GreaterThan(0));
+  cmd->add_option("--max-frames", o->max_frames, "Stop after this many frames (-1: all)")
+      ->check(AtLeast(-1));
   cmd->callback([o] { RunInfer(*o); });
 }
 
