@@ -6,6 +6,7 @@
 //   PERSEUS_THROW_INPUT("{}: line {}: expected 8 columns, found {}", path, line, n);
 #pragma once
 
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -40,12 +41,28 @@ std::string FormatContext(fmt::format_string<Args...> f, Args&&... args) {
 }
 inline std::string FormatContext() { return {}; }
 
+// Whether an operand's source text is its value: a number ("1", "0.0") or a text that prints
+// as itself.
+inline bool IsLiteralOperand(const char* text, const std::string& value) {
+  char* end = nullptr;
+  std::strtod(text, &end);
+  return value == text || (end != text && *end == '\0');
+}
+
 template <typename A, typename B>
 [[noreturn]] void ThrowComparison(const std::string& context, const char* a_text, const char* op,
                                   const char* b_text, const A& a, const B& b) {
   std::string msg = context.empty() ? std::string() : context + ": ";
-  msg += fmt::format("expected {} {} {}, found {} = {} and {} = {}", a_text, op, b_text, a_text, a,
-                     b_text, b);
+  msg += fmt::format("expected {} {} {}, found ", a_text, op, b_text);
+  // A literal operand ("1" in `every >= 1`) says its value already; only expressions are shown.
+  const std::string a_value = fmt::format("{}", a), b_value = fmt::format("{}", b);
+  const bool a_literal = IsLiteralOperand(a_text, a_value);
+  const bool b_literal = IsLiteralOperand(b_text, b_value);
+  const bool both_literal = a_literal && b_literal;
+  const bool show_a = both_literal || !a_literal, show_b = both_literal || !b_literal;
+  if (show_a) msg += fmt::format("{} = {}", a_text, a_value);
+  if (show_a && show_b) msg += " and ";
+  if (show_b) msg += fmt::format("{} = {}", b_text, b_value);
   throw InputError(msg);
 }
 

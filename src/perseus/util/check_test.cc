@@ -26,6 +26,18 @@ TEST(Check, ComparisonNamesExpectedAndFound) {
   EXPECT_THAT(msg, HasSubstr("fx = -3"));
 }
 
+TEST(Check, ComparisonWithAConstantShowsOnlyTheExpression) {
+  const int every = 0;
+  EXPECT_EQ(MessageOf([&] { PERSEUS_CHECK_GE(every, 1, "frame source: every"); }),
+            "frame source: every: expected every >= 1, found every = 0");
+  EXPECT_EQ(MessageOf([&] { PERSEUS_CHECK_GT(every, 0.0); }),
+            "expected every > 0.0, found every = 0");
+  const int rows = 3, cols = 4;
+  EXPECT_EQ(MessageOf([&] { PERSEUS_CHECK_EQ(rows, cols, "m.yaml"); }),
+            "m.yaml: expected rows == cols, found rows = 3 and cols = 4");
+  EXPECT_EQ(MessageOf([] { PERSEUS_CHECK_LT(2, 1); }), "expected 2 < 1, found 2 = 2 and 1 = 1");
+}
+
 TEST(Check, PassingChecksDoNotThrow) {
   EXPECT_NO_THROW(PERSEUS_CHECK(1 + 1 == 2, "arithmetic"));
   EXPECT_NO_THROW(PERSEUS_CHECK_EQ(2, 2));
