@@ -67,4 +67,18 @@ if(PERSEUS_BUILD_TESTS)
             --out ${CMAKE_CURRENT_BINARY_DIR}/never --coverage-threshold 0)
   set_tests_properties(cli_eval_bad_coverage_threshold_fails PROPERTIES
     PASS_REGULAR_EXPRESSION "--coverage-threshold: 0 is not > 0")
+  add_test(NAME cli_simulate_bad_speed_fails
+    COMMAND perseus simulate --out ${CMAKE_CURRENT_BINARY_DIR}/never --speed 60)
+  set_tests_properties(cli_simulate_bad_speed_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--speed: 60 is not < 50")
+  add_test(NAME cli_undistort_bad_balance_fails
+    COMMAND perseus undistort --input x --camera x --out ${CMAKE_CURRENT_BINARY_DIR}/never
+            --balance 2)
+  set_tests_properties(cli_undistort_bad_balance_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--balance: 2 is not <= 1")
+  add_test(NAME cli_sfm_bad_min_registered_fails
+    COMMAND perseus sfm --input x --camera x --out ${CMAKE_CURRENT_BINARY_DIR}/never
+            --min-registered -0.5)
+  set_tests_properties(cli_sfm_bad_min_registered_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--min-registered: -0.5 is not >= 0")
 endif()

@@ -11,21 +11,26 @@
 namespace perseus::cli {
 
 // Range checks for numeric options whose messages read as a user would write them ("--every: 0
-// is not > 0"; CLI11's own PositiveNumber prints the largest double as its upper bound).
-inline CLI::Validator NumberCheck(double bound, bool strict) {
-  const std::string op = strict ? ">" : ">=";
+// is not > 0"; CLI11's own PositiveNumber prints the largest double as its upper bound). `op` is
+// one of >, >=, <, <=; chain two for an interval: AtLeast(0) & LessThan(0.5).
+inline CLI::Validator NumberCheck(double bound, const std::string& op) {
   return CLI::Validator(
-      [bound, strict, op](std::string& value) -> std::string {
+      [bound, op](std::string& value) -> std::string {
         char* end = nullptr;
         const double v = std::strtod(value.c_str(), &end);
         if (end == value.c_str() || *end != '\0') return fmt::format("{} is not a number", value);
-        return (strict ? v > bound : v >= bound) ? ""
-                                                 : fmt::format("{} is not {} {}", value, op, bound);
+        const bool ok = op == ">"    ? v > bound
+                        : op == ">=" ? v >= bound
+                        : op == "<"  ? v < bound
+                                     : v <= bound;
+        return ok ? "" : fmt::format("{} is not {} {}", value, op, bound);
       },
       fmt::format("{} {}", op, bound));
 }
-inline CLI::Validator GreaterThan(double bound) { return NumberCheck(bound, true); }
-inline CLI::Validator AtLeast(double bound) { return NumberCheck(bound, false); }
+inline CLI::Validator GreaterThan(double bound) { return NumberCheck(bound, ">"); }
+inline CLI::Validator AtLeast(double bound) { return NumberCheck(bound, ">="); }
+inline CLI::Validator LessThan(double bound) { return NumberCheck(bound, "<"); }
+inline CLI::Validator AtMost(double bound) { return NumberCheck(bound, "<="); }
 
 void AddCameraCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);

@@ -48,9 +48,13 @@ void AddSfmCommand(CLI::App& app) {
   cmd->add_option("--matcher", a->matcher, "COLMAP matcher: sequential or exhaustive")
       ->capture_default_str();
   cmd->add_option("--overlap", o.overlap, "Sequential matcher: images matched after each image")
-      ->capture_default_str();
-  cmd->add_option("--every", o.source.every, "Use every N-th frame")->capture_default_str();
-  cmd->add_option("--max-frames", o.source.max_frames, "Stop after this many frames");
+      ->capture_default_str()
+      ->check(GreaterThan(0));
+  cmd->add_option("--every", o.source.every, "Use every N-th frame")
+      ->capture_default_str()
+      ->check(GreaterThan(0));
+  cmd->add_option("--max-frames", o.source.max_frames, "Stop after this many frames (-1: all)")
+      ->check(AtLeast(-1));
   cmd->add_option("--seg", o.segmentation,
                   "Segmentation: a model card (.yaml) or a folder of label maps (raw geometry)");
   cmd->add_option("--gt-masks", o.gt_masks,
@@ -60,16 +64,20 @@ void AddSfmCommand(CLI::App& app) {
   cmd->add_option("--size", a->size, "Preprocessed frame size in pixels (as run; default 384)");
   cmd->add_option("--circle", a->circle, "Endoscope border: auto (default), none, or CX,CY,R");
   cmd->add_option("--threads", o.num_threads, "COLMAP threads (0: all cores)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0));
   cmd->add_option("--sift-peak-threshold", o.sift_peak_threshold,
                   "SIFT detection threshold (lower finds more features in faint images)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--max-features", o.sift_max_features,
                   "SIFT features kept per frame (matching time grows with its square)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--min-registered", o.min_registered_fraction,
                   "Fail when fewer than this share of the frames register")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0) & AtMost(1));
   cmd->add_option("--colmap", o.colmap,
                   "COLMAP binary (default: $PERSEUS_COLMAP, else colmap on PATH)");
   cmd->add_flag("--keep-workspace", o.keep_workspace,

@@ -42,12 +42,15 @@ void AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--difficulty", a->difficulty, "Image difficulty: easy, real or hard")
       ->capture_default_str();
   cmd->add_option("--speed", a->options.speed_mm_s, "Forward speed while advancing (mm/s)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(GreaterThan(0) & LessThan(50));
   cmd->add_option("--calib-images", a->options.calib_images, "Checkerboard images in calib/")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0) & AtMost(500));
   cmd->add_option("--mesh-spacing", a->options.mesh_spacing_mm,
                   "Edge length of the phantom mesh (mm)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0.05) & AtMost(2));
   cmd->add_flag("--motion-blur", a->options.motion_blur, "Average poses across the shutter");
   cmd->add_flag("--depth-png16", a->options.depth_png16,
                 "Write 16-bit PNG depth (0.01 mm units) instead of float TIFF");

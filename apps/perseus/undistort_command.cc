@@ -175,15 +175,20 @@ void AddUndistortCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--balance", args->balance,
                   "0: only valid pixels (no black corners) ... 1: every valid raw pixel")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0) & AtMost(1));
   cmd->add_option("--crop-margin", args->crop_margin,
                   "Share of the aperture radius excluded at its rim")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(0) & LessThan(0.5));
   cmd->add_option("--circle", args->circle, "Endoscope aperture: auto, none, or CX,CY,R (px)")
       ->capture_default_str();
-  cmd->add_option("--every", args->every, "Use every N-th frame")->capture_default_str();
+  cmd->add_option("--every", args->every, "Use every N-th frame")
+      ->capture_default_str()
+      ->check(GreaterThan(0));
   cmd->add_option("--max-frames", args->max_frames, "Stop after N frames (-1: all)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(AtLeast(-1));
   cmd->callback([args] { RunUndistort(*args); });
 }
 
