@@ -58,6 +58,15 @@ void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::strin
   WriteTextFileAtomically(out + "/table.md", tables);
   WriteTextFileAtomically(out + "/bench.json", pipeline::FormatBenchJson(runs));
   std::printf("tables in %s/table.md, every number in %s/bench.json\n", out.c_str(), out.c_str());
+  // Where to look: each SLAM run's map and each run's distance to the CT.
+  std::printf("pictures:\n");
+  for (const pipeline::BenchRun& r : runs) {
+    if (!r.ok) continue;
+    std::string line = "  ";
+    if (!r.sfm) line += r.run_dir + "/map.png  ";
+    if (r.evaluation) line += r.evaluation->heatmap_png;
+    std::printf("%s\n", line.c_str());
+  }
 }
 
 pipeline::BenchOptions CommonOptions(const BenchArgs& a) {

@@ -1,7 +1,7 @@
 perseus_module(NAME eval
   SRCS surface_metrics.cc trajectory_metrics.cc segmentation_precision.cc placement.cc timing.cc
        heatmap.cc keyframe_views_io.cc surface_in_view.cc evaluate.cc
-  DEPS perseus::registration perseus::io perseus::camera perseus::geometry opencv_core
+  DEPS perseus::registration perseus::mapping perseus::io perseus::camera perseus::geometry opencv_core
   PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs yaml-cpp)
 
 perseus_test(NAME eval

@@ -5,10 +5,10 @@
 #include <limits>
 
 #include <fmt/format.h>
-#include <Eigen/Eigenvalues>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "perseus/mapping/map_picture.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 
@@ -63,48 +63,18 @@ cv::Mat RenderHeatmap(const PointCloud& colored, const HeatmapOptions& options,
   const int plot_w = options.width - bar_w - 20, plot_h = options.height - top - 10;
   if (!colored.empty()) {
     // View axes: the two directions of largest spread span the image, the third is depth.
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const auto& p : colored.points) mean += p.cast<double>();
-    mean /= colored.size();
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    const size_t stride = std::max<size_t>(1, colored.size() / 100000);
-    for (size_t i = 0; i < colored.size(); i += stride) {
-      const Eigen::Vector3d d = colored.points[i].cast<double>() - mean;
-      cov += d * d.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const Eigen::Vector3d ax = es.eigenvectors().col(2), ay = es.eigenvectors().col(1),
-                          az = ax.cross(ay);
-    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (const auto& p : colored.points) {
-      const Eigen::Vector3d d = p.cast<double>() - mean;
-      x0 = std::min(x0, d.dot(ax)), x1 = std::max(x1, d.dot(ax));
-      y0 = std::min(y0, d.dot(ay)), y1 = std::max(y1, d.dot(ay));
-    }
-    const double scale =
-        std::min(plot_w / std::max(x1 - x0, 1e-9), plot_h / std::max(y1 - y0, 1e-9));
-    const double ox = 10 + 0.5 * (plot_w - scale * (x1 - x0)),
-                 oy = top + 0.5 * (plot_h - scale * (y1 - y0));
-    cv::Mat zbuf(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::max()));
-    const int r = options.point_radius_px;
+    Eigen::Vector3d mean;
+    const Eigen::Matrix3d axes = mapping::PrincipalAxes(colored.points, &mean);
+    const cv::Rect plot(10, top, plot_w, plot_h);
+    const mapping::OrthographicView view =
+        mapping::FitView(colored.points, {}, mean, axes.col(0), axes.col(1), plot);
+    std::vector<cv::Vec3b> bgr(colored.size());
     for (size_t i = 0; i < colored.size(); ++i) {
-      const Eigen::Vector3d d = colored.points[i].cast<double>() - mean;
-      const int u = static_cast<int>(ox + scale * (d.dot(ax) - x0));
-      const int v = static_cast<int>(oy + scale * (y1 - d.dot(ay)));
-      const float z = static_cast<float>(d.dot(az));
-      const cv::Vec3b c(colored.colors[i][2], colored.colors[i][1], colored.colors[i][0]);
-      for (int dv = -r; dv <= r; ++dv) {
-        for (int du = -r; du <= r; ++du) {
-          const int uu = u + du, vv = v + dv;
-          if (uu < 0 || vv < 0 || uu >= image.cols || vv >= image.rows) continue;
-          float& zb = zbuf.at<float>(vv, uu);
-          if (z < zb) {
-            zb = z;
-            image.at<cv::Vec3b>(vv, uu) = c;
-          }
-        }
-      }
+      bgr[i] = cv::Vec3b(colored.colors[i][2], colored.colors[i][1], colored.colors[i][0]);
     }
+    cv::Mat depth(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::max()));
+    mapping::SplatPoints(view, colored.points, bgr, {}, options.point_radius_px,
+                         cv::Rect(0, 0, image.cols, image.rows), &image, &depth);
   }
   cv::putText(image, title, {10, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(0, 0, 0), 2);
 

@@ -21,6 +21,7 @@
 #include "perseus/io/robot_log_io.h"
 #include "perseus/io/trajectory_io.h"
 #include "perseus/io/transform_io.h"
+#include "perseus/mapping/map_picture.h"
 #include "perseus/models/depth_estimator.h"
 #include "perseus/models/frame_list.h"
 #include "perseus/models/model_card.h"
@@ -547,6 +548,23 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   mapping::WriteSegmentedMap(staging, map, classes);
   WriteTum(staging + "/trajectory.tum", trajectory);
   {
+    // map.png: the map opened along the lumen, with the keyframes' camera path.
+    std::vector<Eigen::Vector3d> path;
+    for (const auto& kf : kfs) {
+      path.push_back(keyframe_out_from_slam(kf).TransformPose(kf.world_from_cam).translation());
+    }
+    mapping::MapPictureOptions picture;
+    picture.unit = summary.metric ? "mm" : "SLAM units";
+    fs::path input(options.input);
+    if (input.filename().empty()) input = input.parent_path();  // "data/cao/"
+    const std::string title =
+        fmt::format("{}: {} keyframes, {} points; {}", input.filename().string(), kfs.size(),
+                    map.all.size(), summary.frame);
+    PERSEUS_CHECK(cv::imwrite(staging + "/map.png",
+                              mapping::RenderMapPicture(map, path, classes, picture, title)),
+                  "run: cannot write {}/map.png", options.out_dir);
+  }
+  {
     std::vector<eval::KeyframeView> views;
     std::vector<int> indices;
     for (size_t k = 0; k < kfs.size(); ++k) {
@@ -723,7 +741,7 @@ std::string FormatRunSummary(const RunSummary& s) {
       row("  RMSE after its correction", fmt::format("{:.3f} mm", s.scale_drift.rmse_after_mm));
     }
   }
-  t += fmt::format("outputs in {}\n", s.out_dir);
+  t += fmt::format("outputs in {} (a picture of the map: {}/map.png)\n", s.out_dir, s.out_dir);
   return t;
 }
 

@@ -14,6 +14,9 @@
 // interrupted run leaves no half-written output; the folder layout is what `perseus eval` reads):
 //   map.ply, target.ply [, target_<class>.ply]   segmented map (mm in the robot base frame when
 //                                                registered; SLAM frame otherwise)
+//   map.png                                      a picture of the map: the lumen opened along
+//                                                its length, target classes in colour, the
+//                                                keyframes' camera path (mapping/map_picture.h)
 //   trajectory.tum                               every frame's world_from_cam, same frame
 //                                                (SLAM's, through the one similarity)
 //   trajectory_corrected.tum                     the same with the scale drift against the

@@ -96,9 +96,20 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_GT(s.target_points, 0u);
   for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum",
                         "registration.yaml", "scale_drift.csv", "timing.csv", "frames.csv",
-                        "summary.json", "keyframes/keyframes.json"}) {
+                        "summary.json", "keyframes/keyframes.json", "map.png"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
+  // The map's picture: the points drawn, the tumour in its class colour among them.
+  const cv::Mat picture = cv::imread(out + "/map.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(picture.empty());
+  EXPECT_EQ(picture.size(), cv::Size(1600, 600));
+  int white = 0, tumour = 0;
+  for (auto it = picture.begin<cv::Vec3b>(); it != picture.end<cv::Vec3b>(); ++it) {
+    white += *it == cv::Vec3b(255, 255, 255);
+    tumour += *it == cv::Vec3b(64, 64, 255);  // class 1 of a folder of label maps (BGR)
+  }
+  EXPECT_LT(white, 0.9 * picture.total());
+  EXPECT_GT(tumour, 100);
   // The trajectory is in the robot base frame, in mm: compare with the truth there, as SLAM
   // placed it with one similarity and with the scale drift against the robot removed.
   auto rmse_to_truth = [&](const Trajectory& est, int* n) {

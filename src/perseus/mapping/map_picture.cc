@@ -1,0 +1,238 @@
+#include "perseus/mapping/map_picture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+#include "perseus/util/check.h"
+
+namespace perseus::mapping {
+
+cv::Point2d OrthographicView::Project(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d d = p - centre;
+  return {origin_px.x + px_per_unit * right.dot(d), origin_px.y - px_per_unit * up.dot(d)};
+}
+
+Eigen::Matrix3d PrincipalAxes(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3d* mean) {
+  *mean = Eigen::Vector3d::Zero();
+  if (points.empty()) return Eigen::Matrix3d::Identity();
+  const size_t stride = std::max<size_t>(1, points.size() / 100000);
+  size_t n = 0;
+  for (size_t i = 0; i < points.size(); i += stride, ++n) *mean += points[i].cast<double>();
+  *mean /= static_cast<double>(n);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < points.size(); i += stride) {
+    const Eigen::Vector3d d = points[i].cast<double>() - *mean;
+    cov += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);  // eigenvalues ascending
+  Eigen::Matrix3d axes;
+  axes.col(0) = es.eigenvectors().col(2);
+  axes.col(1) = es.eigenvectors().col(1);
+  axes.col(2) = axes.col(0).cross(axes.col(1));
+  return axes;
+}
+
+OrthographicView FitView(const std::vector<Eigen::Vector3f>& points,
+                         const std::vector<bool>& selected, const Eigen::Vector3d& centre,
+                         const Eigen::Vector3d& right, const Eigen::Vector3d& up,
+                         const cv::Rect& area, double px_per_unit) {
+  PERSEUS_REQUIRE(selected.empty() || selected.size() == points.size());
+  PERSEUS_REQUIRE(area.width > 0 && area.height > 0);
+  OrthographicView view;
+  view.centre = centre;
+  view.right = right.normalized();
+  view.up = up.normalized();
+  view.away = view.right.cross(view.up);
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  bool any = false;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!selected.empty() && !selected[i]) continue;
+    const Eigen::Vector3d d = points[i].cast<double>() - centre;
+    const double x = view.right.dot(d), y = view.up.dot(d);
+    if (!any) x0 = x1 = x, y0 = y1 = y;
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    any = true;
+  }
+  const double w = std::max(x1 - x0, 1e-9), h = std::max(y1 - y0, 1e-9);
+  view.px_per_unit = px_per_unit > 0 ? px_per_unit : std::min(area.width / w, area.height / h);
+  const double s = view.px_per_unit;
+  view.origin_px = {area.x + 0.5 * (area.width - s * w) - s * x0,
+                    area.y + 0.5 * (area.height - s * h) + s * y1};
+  return view;
+}
+
+void SplatPoints(const OrthographicView& view, const std::vector<Eigen::Vector3f>& points,
+                 const std::vector<cv::Vec3b>& bgr, const std::vector<bool>& selected, int radius,
+                 const cv::Rect& clip, cv::Mat* image, cv::Mat* depth) {
+  PERSEUS_REQUIRE(bgr.size() == points.size());
+  PERSEUS_REQUIRE(selected.empty() || selected.size() == points.size());
+  PERSEUS_REQUIRE(image->type() == CV_8UC3 && depth->type() == CV_32F &&
+                  image->size() == depth->size());
+  const cv::Rect bounds = clip & cv::Rect(0, 0, image->cols, image->rows);
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!selected.empty() && !selected[i]) continue;
+    const Eigen::Vector3d p = points[i].cast<double>();
+    const cv::Point2d q = view.Project(p);
+    const int u = static_cast<int>(std::floor(q.x)), v = static_cast<int>(std::floor(q.y));
+    const float z = static_cast<float>(view.Depth(p));
+    for (int dv = -radius; dv <= radius; ++dv) {
+      for (int du = -radius; du <= radius; ++du) {
+        const cv::Point px(u + du, v + dv);
+        if (!bounds.contains(px)) continue;
+        float& zb = depth->at<float>(px);
+        if (z < zb) {
+          zb = z;
+          image->at<cv::Vec3b>(px) = bgr[i];
+        }
+      }
+    }
+  }
+}
+
+bool MapPictureOptions::Check() const {
+  return width >= 320 && height >= 200 && point_radius_px >= 0 && !unit.empty();
+}
+
+namespace {
+
+// 1, 2 or 5 times a power of ten, near `length`.
+double RoundLength(double length) {
+  const double p = std::pow(10.0, std::floor(std::log10(length)));
+  for (double m : {5.0, 2.0, 1.0}) {
+    if (m * p <= length) return m * p;
+  }
+  return p;
+}
+
+const cv::Scalar kBlack(0, 0, 0);
+const cv::Scalar kGray(90, 90, 90);
+
+void Text(cv::Mat* image, const std::string& text, cv::Point at, double size, int thickness = 1) {
+  cv::putText(*image, text, at, cv::FONT_HERSHEY_SIMPLEX, size, kBlack, thickness, cv::LINE_AA);
+}
+
+}  // namespace
+
+cv::Mat RenderMapPicture(const SegmentedMap& map, const std::vector<Eigen::Vector3d>& camera_path,
+                         const std::vector<ClassInfo>& classes, const MapPictureOptions& options,
+                         const std::string& title) {
+  PERSEUS_CHECK(options.Check(), "map picture: invalid options");
+  const PointCloud& cloud = map.all;
+  cloud.CheckConsistent();
+  cv::Mat image(options.height, options.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  Text(&image, title, {10, 28}, 0.7, 2);
+  if (cloud.empty()) {
+    Text(&image, "the map has no points", {10, options.height / 2}, 0.8, 2);
+    return image;
+  }
+
+  // The two halves of the cloud on either side of the plane of its two largest spreads.
+  Eigen::Vector3d mean;
+  const Eigen::Matrix3d axes = PrincipalAxes(cloud.points, &mean);
+  // The lumen runs left to right the way the camera went.
+  const double sign =
+      camera_path.size() > 1 && axes.col(0).dot(camera_path.back() - camera_path.front()) < 0 ? -1.0
+                                                                                              : 1.0;
+  const Eigen::Vector3d along = sign * axes.col(0), across = axes.col(1),
+                        normal = along.cross(across);
+  std::vector<bool> first_half(cloud.size()), second_half(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    first_half[i] = normal.dot(cloud.points[i].cast<double>() - mean) > 0;
+    second_half[i] = !first_half[i];
+  }
+
+  // Colours: a target point its class's, any other the image's.
+  std::vector<cv::Vec3b> bgr(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const uint8_t label = cloud.labels.empty() ? 0 : cloud.labels[i];
+    Color8 c = cloud.colors.empty() ? Color8(170, 170, 170) : cloud.colors[i];
+    if (label > 0) {
+      c = Color8(255, 0, 0);
+      for (const ClassInfo& k : classes) {
+        if (k.label == label) c = k.color;
+      }
+    }
+    bgr[i] = cv::Vec3b(c[2], c[1], c[0]);
+  }
+
+  // Panels: the first half seen from the cut (looking along +normal), the second from the other
+  // side (along −normal, so `up` flips to keep the picture unmirrored); one scale for both.
+  const int top = 64, legend_h = 56, gap = 20;
+  const int panel_w = (options.width - 2 * 10 - gap) / 2;
+  const cv::Rect area1(10, top, panel_w, options.height - top - legend_h);
+  const cv::Rect area2(10 + panel_w + gap, top, panel_w, area1.height);
+  // Each panel is fitted to its half and the whole camera path.
+  auto half_and_path = [&](const std::vector<bool>& half) {
+    std::vector<Eigen::Vector3f> points;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      if (half[i]) points.push_back(cloud.points[i]);
+    }
+    for (const Eigen::Vector3d& c : camera_path) points.push_back(c.cast<float>());
+    return points;
+  };
+  const std::vector<Eigen::Vector3f> fit1 = half_and_path(first_half),
+                                     fit2 = half_and_path(second_half);
+  const cv::Rect inner1(area1.x + 8, area1.y + 8, area1.width - 16, area1.height - 16);
+  const cv::Rect inner2(area2.x + 8, area2.y + 8, area2.width - 16, area2.height - 16);
+  OrthographicView view1 = FitView(fit1, {}, mean, along, across, inner1);
+  OrthographicView view2 = FitView(fit2, {}, mean, along, -across, inner2);
+  const double scale = std::min(view1.px_per_unit, view2.px_per_unit);
+  view1 = FitView(fit1, {}, mean, along, across, inner1, scale);
+  view2 = FitView(fit2, {}, mean, along, -across, inner2, scale);
+
+  cv::Mat depth(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  SplatPoints(view1, cloud.points, bgr, first_half, options.point_radius_px, area1, &image, &depth);
+  SplatPoints(view2, cloud.points, bgr, second_half, options.point_radius_px, area2, &image,
+              &depth);
+  Text(&image, "one half of the wall, seen from the cut", {area1.x, top - 10}, 0.5);
+  Text(&image, "the other half, seen from the cut", {area2.x, top - 10}, 0.5);
+  cv::rectangle(image, area1, kGray);
+  cv::rectangle(image, area2, kGray);
+
+  // The camera path over both panels, a filled dot where it starts.
+  for (const auto& [view, area] : {std::pair{view1, area1}, std::pair{view2, area2}}) {
+    if (camera_path.empty()) break;
+    cv::Mat panel = image(area);
+    std::vector<cv::Point> line;
+    for (const Eigen::Vector3d& c : camera_path) {
+      const cv::Point2d q = view.Project(c);
+      line.emplace_back(static_cast<int>(std::lround(q.x)) - area.x,
+                        static_cast<int>(std::lround(q.y)) - area.y);
+    }
+    cv::polylines(panel, line, false, kBlack, 2, cv::LINE_AA);
+    cv::circle(panel, line.front(), 6, kBlack, cv::FILLED, cv::LINE_AA);
+  }
+
+  // Legend: scale bar, camera path, classes, counts.
+  const int ly = options.height - legend_h / 2 + 6;
+  const double bar_units = RoundLength(0.2 * panel_w / scale);
+  const int bar_px = static_cast<int>(std::lround(bar_units * scale));
+  cv::line(image, {10, ly}, {10 + bar_px, ly}, kBlack, 3);
+  cv::line(image, {10, ly - 6}, {10, ly + 6}, kBlack, 2);
+  cv::line(image, {10 + bar_px, ly - 6}, {10 + bar_px, ly + 6}, kBlack, 2);
+  int x = 20 + bar_px;
+  const std::string bar_label = fmt::format("{:g} {}", bar_units, options.unit);
+  Text(&image, bar_label, {x, ly + 5}, 0.5);
+  x += 30 + 10 * static_cast<int>(bar_label.size());
+  cv::line(image, {x, ly}, {x + 30, ly}, kBlack, 2, cv::LINE_AA);
+  cv::circle(image, {x, ly}, 5, kBlack, cv::FILLED, cv::LINE_AA);
+  Text(&image, "camera path (dot: start)", {x + 40, ly + 5}, 0.5);
+  x += 260;
+  for (const ClassInfo& k : classes) {
+    if (k.label == 0) continue;
+    cv::rectangle(image, {x, ly - 8}, {x + 16, ly + 8},
+                  cv::Scalar(k.color[2], k.color[1], k.color[0]), cv::FILLED);
+    Text(&image, k.name, {x + 22, ly + 5}, 0.5);
+    x += 40 + 11 * static_cast<int>(k.name.size());
+  }
+  Text(&image, fmt::format("{} points, {} target", cloud.size(), map.target.size()),
+       {x + 10, ly + 5}, 0.5);
+  return image;
+}
+
+}  // namespace perseus::mapping
