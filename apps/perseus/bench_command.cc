@@ -63,7 +63,7 @@ void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::strin
   for (const pipeline::BenchRun& r : runs) {
     if (!r.ok) continue;
     std::string line = "  ";
-    if (!r.sfm) line += r.run_dir + "/map.png  ";
+    if (!r.sfm) line += r.run_dir + "/{map,keyframes}.png  ";
     if (r.evaluation) line += r.evaluation->heatmap_png;
     std::printf("%s\n", line.c_str());
   }

@@ -235,4 +235,129 @@ cv::Mat RenderMapPicture(const SegmentedMap& map, const std::vector<Eigen::Vecto
   return image;
 }
 
+namespace {
+
+// The tile of a CV_8UC3 image, resized to tile × tile·rows/cols.
+cv::Mat Resized(const cv::Mat& image, int tile_w, int tile_h, int interpolation) {
+  cv::Mat out;
+  cv::resize(image, out, {tile_w, tile_h}, 0, 0, interpolation);
+  return out;
+}
+
+}  // namespace
+
+cv::Mat RenderKeyframeSheet(const std::vector<KeyframeTile>& tiles,
+                            const std::vector<ClassInfo>& classes, const std::string& unit,
+                            const std::string& title, int tile_px) {
+  PERSEUS_CHECK(tile_px >= 32, "keyframe sheet: tile size {} px is too small", tile_px);
+  for (const KeyframeTile& t : tiles) {
+    PERSEUS_CHECK(!t.image.empty() && t.image.type() == CV_8UC3,
+                  "keyframe sheet: keyframe {}: expected a BGR image", t.frame_index);
+    PERSEUS_CHECK(t.labels.empty() || t.labels.type() == CV_8U,
+                  "keyframe sheet: keyframe {}: expected an 8-bit label map", t.frame_index);
+    PERSEUS_CHECK(t.depth.empty() || t.depth.type() == CV_32F,
+                  "keyframe sheet: keyframe {}: expected a float depth map", t.frame_index);
+  }
+  const int tile_h =
+      tiles.empty()
+          ? tile_px
+          : static_cast<int>(std::lround(tile_px * static_cast<double>(tiles[0].image.rows) /
+                                         tiles[0].image.cols));
+  const int left = 70, top = 64, gap = 8, bar_w = 90;
+  const int width = left + 3 * (tile_px + gap) + bar_w;
+  const int height = top + std::max<int>(1, tiles.size()) * (tile_h + gap) + 10;
+  cv::Mat sheet(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  Text(&sheet, title, {10, 28}, 0.7, 2);
+  if (tiles.empty()) {
+    Text(&sheet, "no keyframes", {10, top + tile_h / 2}, 0.8, 2);
+    return sheet;
+  }
+  const char* headers[] = {"frame", "segmentation", "depth after BA"};
+  for (int c = 0; c < 3; ++c)
+    Text(&sheet, headers[c], {left + c * (tile_px + gap), top - 10}, 0.55);
+
+  // One depth range for the whole sheet, so that rows compare.
+  std::vector<float> all;
+  for (const KeyframeTile& t : tiles) {
+    for (auto it = t.depth.begin<float>(); !t.depth.empty() && it != t.depth.end<float>(); ++it) {
+      if (std::isfinite(*it) && *it > 0) all.push_back(*it);
+    }
+  }
+  double near = 1, far = 2;
+  if (!all.empty()) {
+    std::sort(all.begin(), all.end());
+    near = all[all.size() * 2 / 100];
+    far = std::max(all[all.size() * 98 / 100], static_cast<float>(near * 1.01 + 1e-9));
+  }
+  cv::Mat ramp(1, 256, CV_8U);
+  for (int i = 0; i < 256; ++i) ramp.at<uint8_t>(0, i) = static_cast<uint8_t>(i);
+  cv::Mat turbo;
+  cv::applyColorMap(ramp, turbo, cv::COLORMAP_TURBO);
+  // Near red, far blue, in log depth: the near wall, where the tissue is, gets the colours.
+  auto depth_colour = [&](double d) {
+    const double f = std::clamp(std::log(far / d) / std::log(far / near), 0.0, 1.0);
+    return turbo.at<cv::Vec3b>(0, static_cast<int>(std::lround(f * 255)));
+  };
+
+  for (size_t r = 0; r < tiles.size(); ++r) {
+    const KeyframeTile& t = tiles[r];
+    const int y = top + static_cast<int>(r) * (tile_h + gap);
+    Text(&sheet, fmt::format("{}", t.frame_index), {10, y + tile_h / 2 + 5}, 0.55);
+    const cv::Mat image = Resized(t.image, tile_px, tile_h, cv::INTER_AREA);
+    image.copyTo(sheet(cv::Rect(left, y, tile_px, tile_h)));
+
+    // Segmentation: class colours at half strength, a class's border in its full colour.
+    cv::Mat overlay = image.clone();
+    if (!t.labels.empty()) {
+      const cv::Mat labels = Resized(t.labels, tile_px, tile_h, cv::INTER_NEAREST);
+      for (const ClassInfo& k : classes) {
+        if (k.label == 0) continue;
+        const cv::Mat in_class = labels == k.label;
+        const cv::Vec3b colour(k.color[2], k.color[1], k.color[0]);
+        for (int v = 0; v < tile_h; ++v) {
+          for (int u = 0; u < tile_px; ++u) {
+            if (!in_class.at<uint8_t>(v, u)) continue;
+            cv::Vec3b& p = overlay.at<cv::Vec3b>(v, u);
+            for (int ch = 0; ch < 3; ++ch) p[ch] = static_cast<uint8_t>((p[ch] + colour[ch]) / 2);
+          }
+        }
+        std::vector<std::vector<cv::Point>> contours;
+        cv::findContours(in_class, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+        cv::drawContours(overlay, contours, -1, cv::Scalar(colour[0], colour[1], colour[2]), 2);
+      }
+    }
+    overlay.copyTo(sheet(cv::Rect(left + tile_px + gap, y, tile_px, tile_h)));
+
+    // Depth: black where there is none.
+    cv::Mat depth_tile(tile_h, tile_px, CV_8UC3, cv::Scalar(0, 0, 0));
+    if (!t.depth.empty()) {
+      cv::Mat d;
+      cv::resize(t.depth, d, {tile_px, tile_h}, 0, 0, cv::INTER_NEAREST);
+      for (int v = 0; v < tile_h; ++v) {
+        for (int u = 0; u < tile_px; ++u) {
+          const float z = d.at<float>(v, u);
+          if (std::isfinite(z) && z > 0) depth_tile.at<cv::Vec3b>(v, u) = depth_colour(z);
+        }
+      }
+    }
+    depth_tile.copyTo(sheet(cv::Rect(left + 2 * (tile_px + gap), y, tile_px, tile_h)));
+  }
+
+  // The depth colour bar: near at the top.
+  const int bx = left + 3 * (tile_px + gap) + 8, by0 = top,
+            by1 = std::min(height - 20, top + 2 * tile_h);
+  for (int yy = by0; yy <= by1; ++yy) {
+    const double d = near * std::pow(far / near, (yy - by0) / std::max(1.0, by1 - by0 + 0.0));
+    cv::line(sheet, {bx, yy}, {bx + 20, yy}, depth_colour(d));
+  }
+  cv::rectangle(sheet, {bx, by0}, {bx + 20, by1}, kBlack);
+  for (int k = 0; k <= 4; ++k) {
+    const int yy = by0 + k * (by1 - by0) / 4;
+    Text(&sheet, fmt::format("{:.3g}", near * std::pow(far / near, k / 4.0)), {bx + 24, yy + 5},
+         0.45);
+  }
+  Text(&sheet, unit, {bx, by0 - 10}, 0.5);
+  return sheet;
+}
+
 }  // namespace perseus::mapping

@@ -71,4 +71,20 @@ cv::Mat RenderMapPicture(const SegmentedMap& map, const std::vector<Eigen::Vecto
                          const std::vector<ClassInfo>& classes, const MapPictureOptions& options,
                          const std::string& title);
 
+// One keyframe as the keyframe sheet shows it.
+struct KeyframeTile {
+  int frame_index = 0;
+  cv::Mat image;   // CV_8UC3 BGR, the rectified frame SLAM saw
+  cv::Mat labels;  // CV_8U label map (nearest-neighbour to the image), or empty
+  cv::Mat depth;   // CV_32F depth in the map's unit (any size; 0 or NaN: none), or empty
+};
+
+// A sheet of keyframes, one row each: the frame, its segmentation over it (class colours at half
+// strength, class borders drawn), and its depth after bundle adjustment (OpenCV's TURBO colour
+// map in log depth from the 2nd to the 98th percentile of every row's depth, near red, far blue,
+// black where there is none, with a colour bar in `unit`). Each tile is `tile_px` wide.
+cv::Mat RenderKeyframeSheet(const std::vector<KeyframeTile>& tiles,
+                            const std::vector<ClassInfo>& classes, const std::string& unit,
+                            const std::string& title, int tile_px = 256);
+
 }  // namespace perseus::mapping

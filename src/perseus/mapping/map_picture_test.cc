@@ -149,5 +149,48 @@ TEST(SplatPoints, TheNearerPointWinsWhateverTheOrder) {
   EXPECT_EQ(image2.at<cv::Vec3b>(12, 12), kWhite);
 }
 
+TEST(KeyframeSheet, ShowsTheFrameItsSegmentationAndItsDepth) {
+  KeyframeTile tile;
+  tile.frame_index = 12;
+  tile.image = cv::Mat(64, 64, CV_8UC3, cv::Scalar(100, 100, 100));
+  tile.labels = cv::Mat(64, 64, CV_8U, cv::Scalar(0));
+  tile.labels(cv::Rect(16, 16, 32, 32)).setTo(1);
+  tile.depth = cv::Mat(32, 32, CV_32F);  // another size: resampled to the tile
+  for (int v = 0; v < 32; ++v) {
+    for (int u = 0; u < 32; ++u) tile.depth.at<float>(v, u) = 5.0f + u;  // near left, far right
+  }
+  tile.depth(cv::Rect(0, 28, 4, 4)).setTo(0);  // no depth there
+  const int px = 128;
+  const cv::Mat sheet = RenderKeyframeSheet({tile, tile}, Classes(), "mm", "sheet", px);
+  const int left = 70, top = 64, gap = 8;
+  EXPECT_EQ(sheet.cols, left + 3 * (px + gap) + 90);
+  EXPECT_EQ(sheet.rows, top + 2 * (px + gap) + 10);
+  const int y = top + px + gap;                                                 // the second row
+  EXPECT_EQ(sheet.at<cv::Vec3b>(y + 10, left + 10), cv::Vec3b(100, 100, 100));  // the frame
+  // Segmentation: inside the class, half the image's gray and half the class colour (BGR).
+  const cv::Vec3b inside = sheet.at<cv::Vec3b>(y + px / 2, left + px + gap + px / 2);
+  EXPECT_EQ(inside,
+            cv::Vec3b((100 + kTumour[2]) / 2, (100 + kTumour[1]) / 2, (100 + kTumour[0]) / 2));
+  EXPECT_EQ(sheet.at<cv::Vec3b>(y + 5, left + px + gap + 5), cv::Vec3b(100, 100, 100));
+  // Depth: the near side red, the far side blue, black where there is none.
+  const int dx = left + 2 * (px + gap);
+  const cv::Vec3b near = sheet.at<cv::Vec3b>(y + px / 2, dx + 2);
+  const cv::Vec3b far = sheet.at<cv::Vec3b>(y + px / 2, dx + px - 3);
+  EXPECT_GT(near[2], near[0] + 100) << near;
+  EXPECT_GT(far[0], far[2]) << far;
+  EXPECT_EQ(sheet.at<cv::Vec3b>(y + px - 2, dx + 2), cv::Vec3b(0, 0, 0));
+}
+
+TEST(KeyframeSheet, BadTilesAreRefusedAndNoneIsAPicture) {
+  KeyframeTile gray;
+  gray.image = cv::Mat(8, 8, CV_8U, cv::Scalar(0));
+  EXPECT_THROW(RenderKeyframeSheet({gray}, Classes(), "mm", "x"), InputError);
+  KeyframeTile bad_depth;
+  bad_depth.image = cv::Mat(8, 8, CV_8UC3, cv::Scalar(0, 0, 0));
+  bad_depth.depth = cv::Mat(8, 8, CV_16U, cv::Scalar(0));
+  EXPECT_THROW(RenderKeyframeSheet({bad_depth}, Classes(), "mm", "x"), InputError);
+  EXPECT_FALSE(RenderKeyframeSheet({}, Classes(), "mm", "none").empty());
+}
+
 }  // namespace
 }  // namespace perseus::mapping

@@ -567,6 +567,17 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   {
     std::vector<eval::KeyframeView> views;
     std::vector<int> indices;
+    // keyframes.png: six keyframes spread over the run (the first and the last among them).
+    std::vector<mapping::KeyframeTile> tiles;
+    const size_t sheet_rows = std::min<size_t>(6, kfs.size());
+    auto on_sheet = [&](size_t k) {
+      for (size_t i = 0; i < sheet_rows; ++i) {
+        const size_t at =
+            sheet_rows == 1 ? 0 : (i * (kfs.size() - 1) + (sheet_rows - 1) / 2) / (sheet_rows - 1);
+        if (at == k) return true;
+      }
+      return false;
+    };
     for (size_t k = 0; k < kfs.size(); ++k) {
       const Sim3& to_out = keyframe_out_from_slam(kfs[k]);
       const double s = to_out.scale();
@@ -584,10 +595,21 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         }
       }
       v.depth = d;
+      if (on_sheet(k)) {
+        tiles.push_back({kfs[k].frame_index, map_kfs[k].image, map_kfs[k].labels, d});
+      }
       views.push_back(std::move(v));
       indices.push_back(kfs[k].frame_index);
     }
     eval::WriteKeyframeViews(staging + "/keyframes", staging + "/masks", views, indices);
+    const std::string sheet_title =
+        fmt::format("{} of {} keyframes: the frame, its segmentation, its depth after BA",
+                    tiles.size(), kfs.size());
+    PERSEUS_CHECK(
+        cv::imwrite(staging + "/keyframes.png",
+                    mapping::RenderKeyframeSheet(
+                        tiles, classes, summary.metric ? "mm" : "SLAM units", sheet_title)),
+        "run: cannot write {}/keyframes.png", options.out_dir);
   }
   if (!options.gt_masks.empty()) {
     const std::string dir = staging + "/gt_masks";
@@ -741,7 +763,8 @@ std::string FormatRunSummary(const RunSummary& s) {
       row("  RMSE after its correction", fmt::format("{:.3f} mm", s.scale_drift.rmse_after_mm));
     }
   }
-  t += fmt::format("outputs in {} (a picture of the map: {}/map.png)\n", s.out_dir, s.out_dir);
+  t += fmt::format("outputs in {} (pictures: map.png, the map; keyframes.png, six keyframes)\n",
+                   s.out_dir);
   return t;
 }
 

@@ -17,6 +17,8 @@
 //   map.png                                      a picture of the map: the lumen opened along
 //                                                its length, target classes in colour, the
 //                                                keyframes' camera path (mapping/map_picture.h)
+//   keyframes.png                                six keyframes: the frame, its segmentation,
+//                                                its depth after BA
 //   trajectory.tum                               every frame's world_from_cam, same frame
 //                                                (SLAM's, through the one similarity)
 //   trajectory_corrected.tum                     the same with the scale drift against the

@@ -96,7 +96,7 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_GT(s.target_points, 0u);
   for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum",
                         "registration.yaml", "scale_drift.csv", "timing.csv", "frames.csv",
-                        "summary.json", "keyframes/keyframes.json", "map.png"}) {
+                        "summary.json", "keyframes/keyframes.json", "map.png", "keyframes.png"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
   // The map's picture: the points drawn, the tumour in its class colour among them.
