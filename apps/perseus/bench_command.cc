@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "perseus/pipeline/benchmark.h"
+#include "perseus/pipeline/report.h"
 #include "perseus/pipeline/run_config.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
@@ -52,21 +53,15 @@ struct BenchArgs {
   bool true_depth_prior = false;  // RGB-D with each sequence's rendered true depth
 };
 
-void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out) {
+void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::string& out,
+                   const std::string& title) {
   const std::string tables = pipeline::FormatBenchTables(runs);
   std::printf("\n%s\n", tables.c_str());
   WriteTextFileAtomically(out + "/table.md", tables);
   WriteTextFileAtomically(out + "/bench.json", pipeline::FormatBenchJson(runs));
   std::printf("tables in %s/table.md, every number in %s/bench.json\n", out.c_str(), out.c_str());
-  // Where to look: each SLAM run's map and each run's distance to the CT.
-  std::printf("pictures:\n");
-  for (const pipeline::BenchRun& r : runs) {
-    if (!r.ok) continue;
-    std::string line = "  ";
-    if (!r.sfm) line += r.run_dir + "/{map,keyframes}.png  ";
-    if (r.evaluation) line += r.evaluation->heatmap_png;
-    std::printf("%s\n", line.c_str());
-  }
+  pipeline::WriteBenchReport(out, runs, title);
+  std::printf("pictures with the tables in %s/report.html\n", out.c_str());
 }
 
 pipeline::BenchOptions CommonOptions(const BenchArgs& a) {
@@ -137,7 +132,7 @@ void AddBenchCommand(CLI::App& app) {
       o.sequences = chosen;
     }
     EnsureWritableDirectory(o.out_dir);
-    PrintAndWrite(pipeline::RunBench(o), o.out_dir);
+    PrintAndWrite(pipeline::RunBench(o), o.out_dir, "PERSEUS benchmark");
   });
 }
 
@@ -177,7 +172,7 @@ void AddDemoCommand(CLI::App& app) {
     for (const auto& r : runs) {
       if (r.ok) std::printf("\n%s", pipeline::FormatRunSummary(r.summary).c_str());
     }
-    PrintAndWrite(runs, o.out_dir);
+    PrintAndWrite(runs, o.out_dir, "PERSEUS demo");
     for (const auto& r : runs) {
       PERSEUS_CHECK(r.ok, "demo: the {} run failed: {}", r.sequence.name, r.error);
     }

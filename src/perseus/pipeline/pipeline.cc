@@ -27,6 +27,7 @@
 #include "perseus/models/model_card.h"
 #include "perseus/models/precomputed.h"
 #include "perseus/models/segmenter.h"
+#include "perseus/pipeline/report.h"
 #include "perseus/sim/depth_corruption.h"
 #include "perseus/util/bounded_queue.h"
 #include "perseus/util/check.h"
@@ -696,6 +697,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   }
   j["warnings"] = summary.warnings;
   WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
+  WriteRunReport(staging, summary);
 
   output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
@@ -763,7 +765,7 @@ std::string FormatRunSummary(const RunSummary& s) {
       row("  RMSE after its correction", fmt::format("{:.3f} mm", s.scale_drift.rmse_after_mm));
     }
   }
-  t += fmt::format("outputs in {} (pictures: map.png, the map; keyframes.png, six keyframes)\n",
+  t += fmt::format("outputs in {} (open report.html: the map, six keyframes, these figures)\n",
                    s.out_dir);
   return t;
 }

@@ -34,6 +34,8 @@
 //   frames.csv                                   per frame: status ok/lost, keyframe, motion
 //                                                filter flow, confident share, ms, reason
 //   summary.json                                 every number of the run
+//   report.html                                  the summary, the warnings and both pictures
+//                                                on one page (pipeline/report.h)
 #pragma once
 
 #include <cmath>

@@ -94,9 +94,10 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   EXPECT_GT(s.robot_refinement_s, 0) << "the robot's positions joined a second global BA";
   EXPECT_GT(s.points, 1000u);
   EXPECT_GT(s.target_points, 0u);
-  for (const char* f : {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum",
-                        "registration.yaml", "scale_drift.csv", "timing.csv", "frames.csv",
-                        "summary.json", "keyframes/keyframes.json", "map.png", "keyframes.png"}) {
+  for (const char* f :
+       {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum", "registration.yaml",
+        "scale_drift.csv", "timing.csv", "frames.csv", "summary.json", "keyframes/keyframes.json",
+        "map.png", "keyframes.png", "report.html"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
   // The map's picture: the points drawn, the tumour in its class colour among them.
