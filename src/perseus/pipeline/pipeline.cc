@@ -368,8 +368,20 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     if (producer_error) std::rethrow_exception(producer_error);
   }
   summary.live_fps = summary.frames / std::max(1e-9, streaming.ElapsedSeconds());
-  progress.Finish("global BA ...");
-  slam.Finish();
+  progress.Finish();
+  // The work after the stream, step by step (each round's correspondences and BA).
+  std::optional<ProgressReporter> backend;
+  auto backend_progress = [&](const std::string& label) {
+    return [&, label](int done, int total) {
+      if (!backend) backend.emplace(label, total, options.progress);
+      backend->Update(done);
+      if (done == total) {
+        backend->Finish();
+        backend.reset();
+      }
+    };
+  };
+  slam.Finish(backend_progress("global BA"));
   if (!options.robot_log.empty() && options.robot_refinement.enabled &&
       (slam.metric() || options.robot_refinement.in_rgb_mode)) {
     // The robot's camera positions at the keyframes, into the SLAM frame through a first
@@ -394,9 +406,9 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       const double sigma_mm = rr.robot_noise_mm / std::sqrt(static_cast<double>(samples));
       positions.push_back({kf.t_ns, slam_from_base * *q, sigma_mm / first.base_from_slam.scale()});
     }
-    progress.Finish(
-        fmt::format("global BA with the robot's positions ({} keyframes) ...", positions.size()));
-    slam.RefineWithPositions(positions, rr.slam);
+    slam.RefineWithPositions(
+        positions, rr.slam,
+        backend_progress(fmt::format("BA with the robot ({} keyframes)", positions.size())));
   }
 
   // Per-frame tracking time and status.

@@ -133,7 +133,7 @@ class Slam::Impl {
     }
   }
 
-  void Finish() {
+  void Finish(const Slam::StepProgress& progress) {
     PERSEUS_CHECK(!finished_, "slam: Finish() called twice");
     if (worker_.joinable()) {
       queue_->Shutdown();
@@ -141,15 +141,17 @@ class Slam::Impl {
     }
     finished_ = true;
     Stopwatch watch;
-    if (opt_.global_ba) GlobalBA(opt_.backend_rounds);
+    Steps steps{progress, (opt_.global_ba ? GlobalBASteps(opt_.backend_rounds, false) : 0) + 1};
+    if (opt_.global_ba) GlobalBA(opt_.backend_rounds, /*solve_first=*/false, &steps);
     timing_.global_ba_s = watch.ElapsedSeconds();
     watch.Restart();
     FillTrajectory();
+    steps.Done();
     timing_.filler_s = watch.ElapsedSeconds();
   }
 
   void RefineWithPositions(const std::vector<KnownPosition>& positions,
-                           const PositionRefinementOptions& o) {
+                           const PositionRefinementOptions& o, const Slam::StepProgress& progress) {
     PERSEUS_CHECK(finished_, "slam: RefineWithPositions() before Finish()");
     PERSEUS_CHECK(o.Check(), "slam: invalid position refinement options");
     Stopwatch watch;
@@ -170,10 +172,12 @@ class Slam::Impl {
                       keyframes_.size());
     const double freedom = opt_.prior_scale_freedom;
     opt_.prior_scale_freedom = o.prior_scale_freedom;
-    GlobalBA(o.rounds, /*solve_first=*/true);
+    Steps steps{progress, GlobalBASteps(o.rounds, true) + 1};
+    GlobalBA(o.rounds, /*solve_first=*/true, &steps);
     opt_.prior_scale_freedom = freedom;
     for (auto& kf : keyframes_) kf->position_weight = 0;
     FillTrajectory();
+    steps.Done();
     timing_.refine_s += watch.ElapsedSeconds();
   }
 
@@ -868,7 +872,31 @@ class Slam::Impl {
 
   // rounds of correspondence refinement + BA over every segment; with solve_first, a BA on the
   // correspondences measured last comes before them (when only the BA's terms have changed).
-  void GlobalBA(int rounds, bool solve_first = false) {
+  // Counts the steps of the work after the stream and reports each one done (and none, first).
+  struct Steps {
+    Steps(const Slam::StepProgress& p, int n) : progress(p), total(n) {
+      if (progress) progress(0, total);
+    }
+    const Slam::StepProgress& progress;
+    int total = 0;
+    int done = 0;
+    void Done() {
+      ++done;
+      if (progress) progress(done, total);
+    }
+  };
+
+  // GlobalBA's steps: per segment of three or more keyframes, the first solve and each round's
+  // correspondences and BA.
+  int GlobalBASteps(int rounds, bool solve_first) const {
+    int steps = 0;
+    for (int s = 0; s <= segment_; ++s) {
+      if (Segment(s).size() >= 3) steps += (solve_first ? 1 : 0) + 2 * rounds;
+    }
+    return steps;
+  }
+
+  void GlobalBA(int rounds, bool solve_first, Steps* steps) {
     for (int s = 0; s <= segment_; ++s) {
       std::vector<Keyframe*> seg = Segment(s);
       const int n = static_cast<int>(seg.size());
@@ -905,12 +933,16 @@ class Slam::Impl {
       std::vector<Edge*> active;  // the segment's edges (RunBA skips unmeasured ones)
       for (Edge& e : edges_)
         if (slot.count(e.i) && slot.count(e.j)) active.push_back(&e);
-      if (solve_first)
+      if (solve_first) {
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
+        steps->Done();
+      }
       for (int round = 0; round < rounds; ++round) {
         ForEachWithEstimator(static_cast<int>(active.size()), opt_.finish_threads, /*backend=*/true,
                              [&](int k, CorrespondenceEstimator* est) { Measure(active[k], est); });
+        steps->Done();
         RunBA(seg, 0, n, active, slot, 1, opt_.backend_ba, opt_.backend_ba_iterations, true);
+        steps->Done();
       }
     }
   }
@@ -1022,10 +1054,11 @@ Slam::Slam(const PinholeCamera& camera, const SlamOptions& options)
     : impl_(std::make_unique<Impl>(camera, options)) {}
 Slam::~Slam() = default;
 void Slam::Track(SlamFrame frame) { impl_->Track(std::move(frame)); }
-void Slam::Finish() { impl_->Finish(); }
+void Slam::Finish(const StepProgress& progress) { impl_->Finish(progress); }
 void Slam::RefineWithPositions(const std::vector<KnownPosition>& positions,
-                               const PositionRefinementOptions& options) {
-  impl_->RefineWithPositions(positions, options);
+                               const PositionRefinementOptions& options,
+                               const StepProgress& progress) {
+  impl_->RefineWithPositions(positions, options, progress);
 }
 Trajectory Slam::trajectory() const { return impl_->trajectory(); }
 std::vector<KeyframeResult> Slam::keyframes() const { return impl_->keyframes(); }

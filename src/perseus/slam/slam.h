@@ -293,12 +293,17 @@ class Slam {
 
   // Processes (or, in threaded mode, queues) one frame. Timestamps must increase.
   void Track(SlamFrame frame);
+  // Steps of the work after the stream (each round's correspondences, each BA, the trajectory
+  // filler): called with the steps done and the steps in all, once before the first step and
+  // after each.
+  using StepProgress = std::function<void(int done, int total)>;
   // Drains the queue, runs the global BA and fills every frame's pose. Call once.
-  void Finish();
+  void Finish(const StepProgress& progress = {});
   // After Finish(): refines the keyframes with known camera positions (keyframes without one keep
   // only the flow and priors) and fills every frame's pose again. May be called more than once.
   void RefineWithPositions(const std::vector<KnownPosition>& positions,
-                           const PositionRefinementOptions& options = {});
+                           const PositionRefinementOptions& options = {},
+                           const StepProgress& progress = {});
 
   // After Finish(): every tracked frame's pose world_from_cam (lost frames interpolated where they
   // lie between keyframes of one segment, omitted otherwise).

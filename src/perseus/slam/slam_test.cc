@@ -252,7 +252,15 @@ TEST(Slam, KnownPositionsCorrectAPriorsScaleDrift) {
     const double drift = 1.0 + 0.2 * static_cast<double>(k) / (s.images.size() - 1);
     slam.Track({s.images[k], s.depths[k] * (10.0 * drift), {}, s.t_ns[k], {}});
   }
-  slam.Finish();
+  // The work after the stream reports its steps: 0 first, one more each time, all at the end.
+  std::vector<std::pair<int, int>> steps;
+  auto record = [&](int done, int total) { steps.emplace_back(done, total); };
+  slam.Finish(record);
+  ASSERT_GE(steps.size(), 3u);  // at least one round's correspondences and BA, and the filler
+  for (size_t i = 0; i < steps.size(); ++i) {
+    EXPECT_EQ(steps[i].first, static_cast<int>(i));
+    EXPECT_EQ(steps[i].second, steps.back().first);
+  }
   auto spread = [&]() {
     std::vector<double> scales;
     for (const KeyframeResult& kf : slam.keyframes()) scales.push_back(Median(DepthRatios(kf, s)));
@@ -275,7 +283,11 @@ TEST(Slam, KnownPositionsCorrectAPriorsScaleDrift) {
     const Vec3 truth = 10.0 * s.poses[kf.frame_index].translation();
     known.push_back({kf.t_ns, slam_from_true * truth, 0.05 * slam_from_true.scale()});
   }
-  slam.RefineWithPositions(known);
+  steps.clear();
+  slam.RefineWithPositions(known, {}, record);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.front().first, 0);
+  EXPECT_EQ(steps.back().first, steps.back().second);
   const double spread_after = spread();
   const double ate_after = 10.0 * ComputeAte(slam.trajectory(), s, true).rmse;
   std::printf("drifting prior: keyframe scale spread %.4f → %.4f, Sim3 ATE %.4f → %.4f mm\n",

@@ -47,6 +47,8 @@ void ProgressReporter::Update(int64_t done, const std::string& status) {
   if (options_.stream == nullptr) return;
   const double now = watch_.ElapsedSeconds();
   const double interval = terminal_ ? 0.1 : options_.plain_interval_s;
+  // The completed state is Finish()'s to draw (the destructor's at the latest), once.
+  if (total_ > 0 && done_ == total_ && status.empty()) return;
   if (now - last_draw_s_ >= interval) {
     last_draw_s_ = now;
     Draw(status, false);

@@ -43,6 +43,27 @@ TEST(ProgressReporter, PlainModeWritesLinesWithoutControlCharacters) {
   EXPECT_EQ(text.find('\r'), std::string::npos);
 }
 
+TEST(ProgressReporter, TheCompletedStateIsDrawnOnce) {
+  char* buffer = nullptr;
+  size_t size = 0;
+  std::FILE* stream = open_memstream(&buffer, &size);
+  ASSERT_NE(stream, nullptr);
+  {
+    ProgressOptions options;
+    options.stream = stream;
+    options.plain_interval_s = 0.0;
+    ProgressReporter progress("work", 2, options);
+    progress.Update(1);
+    progress.Update(2);
+    progress.Finish();
+  }
+  std::fclose(stream);
+  const std::string text(buffer, size);
+  std::free(buffer);
+  EXPECT_EQ(text.find("2/2"), text.rfind("2/2")) << text;
+  EXPECT_NE(text.find("1/2"), std::string::npos) << text;
+}
+
 TEST(ProgressReporter, ClampsToTotal) {
   ProgressReporter progress("x", 4, ProgressOptions{nullptr});
   progress.Update(10);
