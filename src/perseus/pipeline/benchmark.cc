@@ -20,7 +20,9 @@ namespace fs = std::filesystem;
 
 std::vector<BenchSequence> DefaultBenchSequences() {
   // Seeds from 9001 up: the demo models were trained and validated on seeds below 1000. BPH seeds
-  // 9011 and 9013 are skipped: the simulator's planner finds no path 1 mm clear of their walls.
+  // 9011 and 9013 were skipped when the simulator's planner found no path 1 mm clear of their
+  // walls (a median lobe closes the neck; their exploration now stops before it) and stay so, for
+  // the figures to compare with the earlier ones.
   return {
       {"cao-1", sim::PhantomKind::kCao, 9001, 600, false},
       {"cao-2", sim::PhantomKind::kCao, 9002, 600, false},

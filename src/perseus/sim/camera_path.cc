@@ -144,7 +144,7 @@ CameraPath MakeExplorationPath(const Phantom& phantom, const SurfaceIndex& surfa
   }
   PERSEUS_THROW_INPUT(
       "trajectory: could not keep {} mm from the wall of the {} phantom (closest {:.2f} mm); "
-      "lower min_clearance_mm",
+      "another seed makes another phantom",
       options.min_clearance_mm, PhantomKindName(phantom.kind), cp.min_clearance_mm_);
 }
 

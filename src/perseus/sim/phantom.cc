@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 
+#include "perseus/sim/camera_path.h"
 #include "perseus/sim/noise.h"
 #include "perseus/sim/surface_index.h"
 #include "perseus/util/check.h"
@@ -262,6 +263,18 @@ void BuildPath(const LumenSpec& spec, const SurfaceIndex& index, double z0, doub
   }
 }
 
+// Where the lumen closes over the path (a median lobe rising from the bladder neck can fill it),
+// the exploration stops short: the explored range ends 2 mm before the first path point within
+// 1 mm of the wall (the camera keeps 1 mm, ExplorationOptions::min_clearance_mm).
+void EndExplorationBeforeTheWall(const SurfaceIndex& index, Phantom* ph) {
+  for (double s = ph->explore_start_mm; s <= ph->explore_end_mm; s += 0.25) {
+    if (WallClearance(*ph, index, ph->PathAt(s).position) < 1.0) {
+      ph->explore_end_mm = std::max(ph->explore_start_mm + 1.0, s - 2.0);
+      return;
+    }
+  }
+}
+
 double SoftMin(double a, double b, double k) {
   const double m = std::min(a, b);
   return m - k * std::log(std::exp(-(a - m) / k) + std::exp(-(b - m) / k));
@@ -440,6 +453,7 @@ Phantom BuildCao(const PhantomOptions& options) {
   BuildPath(spec, index, 3.0, L - 3.0, 0.8 * R0, &ph);
   ph.explore_start_mm = std::max(4.0, tumour_z - 32.0);
   ph.explore_end_mm = std::min(ph.path_length_mm() - 8.0, tumour_z + 1.5 * tumour_sz + 8.0);
+  EndExplorationBeforeTheWall(index, &ph);
   ph.parameters = {{"inner_radius_mm", R0},           {"length_mm", L},
                    {"ellipticity", ellipticity},      {"posterior_flattening", 1 - flat},
                    {"ring_spacing_mm", ring_spacing}, {"ring_height_mm", ring_amp},
@@ -582,6 +596,7 @@ Phantom BuildBph(const PhantomOptions& options) {
   }
   ph.explore_start_mm = std::max(2.0, apex - 1.0);
   ph.explore_end_mm = std::min(ph.path_length_mm() - 6.0, s_neck + 10.0);
+  EndExplorationBeforeTheWall(index, &ph);
   ph.parameters = {{"urethra_length_mm", Lu},           {"prostate_apex_mm", apex},
                    {"slit_half_width_mm", slit_w},      {"slit_half_height_mm", slit_h},
                    {"bladder_radius_mm", Rb},           {"bladder_neck_radius_mm", neck_r},

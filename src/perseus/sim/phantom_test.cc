@@ -98,6 +98,23 @@ TEST(Phantom, PathKeepsClearOfTheWall) {
   }
 }
 
+// Seeds whose median lobe fills the bladder neck over the path: the exploration ends before
+// it, and a trajectory is found (it used to fail with "could not keep 1 mm from the wall").
+TEST(Phantom, ExplorationEndsBeforeALumenThatClosesOverThePath) {
+  for (uint64_t seed : {2, 4, 4300}) {
+    const Phantom ph = MakeBphPhantom(seed);
+    const SurfaceIndex surface(ph.vertices, ph.triangles);
+    EXPECT_GT(ph.explore_end_mm - ph.explore_start_mm, 20.0) << "seed " << seed;
+    for (double s = ph.explore_start_mm; s <= ph.explore_end_mm; s += 0.25) {
+      ASSERT_GE(WallClearance(ph, surface, ph.PathAt(s).position), 1.0) << "seed " << seed;
+    }
+    ExplorationOptions o;
+    o.duration_s = 20;
+    o.seed = seed;
+    EXPECT_NO_THROW(MakeExplorationPath(ph, surface, o)) << "seed " << seed;
+  }
+}
+
 TEST(CameraPath, ExploresSmoothlyAtEndoscopeSpeedsWithoutTouchingTheWall) {
   const Phantom ph = MakeCaoPhantom(2, 0.6);
   const SurfaceIndex surface(ph.vertices, ph.triangles);
