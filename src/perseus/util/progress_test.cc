@@ -1,6 +1,7 @@
 #include "perseus/util/progress.h"
 
 #include <cstdio>
+#include <functional>
 #include <string>
 
 #include <gmock/gmock.h>
@@ -21,45 +22,43 @@ TEST(ProgressReporter, LineShowsBarCountAndStatus) {
   EXPECT_THAT(line, HasSubstr("[###############...............]"));
 }
 
-TEST(ProgressReporter, PlainModeWritesLinesWithoutControlCharacters) {
+// What a reporter in plain mode (a line at every update) writes while `work` runs it.
+std::string PlainOutput(const std::string& label, int64_t total,
+                        const std::function<void(ProgressReporter&)>& work) {
   char* buffer = nullptr;
   size_t size = 0;
   std::FILE* stream = open_memstream(&buffer, &size);
-  ASSERT_NE(stream, nullptr);
+  EXPECT_NE(stream, nullptr);
   {
     ProgressOptions options;
     options.stream = stream;
     options.plain_interval_s = 0.0;
-    ProgressReporter progress("work", 3, options);
+    ProgressReporter progress(label, total, options);
     EXPECT_FALSE(progress.is_terminal());
-    for (int i = 0; i < 3; ++i) progress.Increment();
-    progress.Finish("done");
+    work(progress);
   }
   std::fclose(stream);
   const std::string text(buffer, size);
   std::free(buffer);
+  return text;
+}
+
+TEST(ProgressReporter, PlainModeWritesLinesWithoutControlCharacters) {
+  const std::string text = PlainOutput("work", 3, [](ProgressReporter& progress) {
+    for (int i = 0; i < 3; ++i) progress.Increment();
+    progress.Finish("done");
+  });
   EXPECT_THAT(text, HasSubstr("3/3"));
   EXPECT_THAT(text, HasSubstr("done"));
   EXPECT_EQ(text.find('\r'), std::string::npos);
 }
 
 TEST(ProgressReporter, TheCompletedStateIsDrawnOnce) {
-  char* buffer = nullptr;
-  size_t size = 0;
-  std::FILE* stream = open_memstream(&buffer, &size);
-  ASSERT_NE(stream, nullptr);
-  {
-    ProgressOptions options;
-    options.stream = stream;
-    options.plain_interval_s = 0.0;
-    ProgressReporter progress("work", 2, options);
+  const std::string text = PlainOutput("work", 2, [](ProgressReporter& progress) {
     progress.Update(1);
     progress.Update(2);
     progress.Finish();
-  }
-  std::fclose(stream);
-  const std::string text(buffer, size);
-  std::free(buffer);
+  });
   EXPECT_EQ(text.find("2/2"), text.rfind("2/2")) << text;
   EXPECT_NE(text.find("1/2"), std::string::npos) << text;
 }
