@@ -1,6 +1,5 @@
 #include "perseus/pipeline/report.h"
 
-#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <sstream>
@@ -62,16 +61,12 @@ bool IsRule(const std::string& row) {
   return t.size() > 1 && t.find_first_not_of("|-: ") == std::string::npos;
 }
 
-// A cell that reads as a number (or numbers: "36 / 0", "-3.3 / +0.8", "97.75") is right-aligned.
+// A cell that starts with a number ("0.281", "36 / 0", "-3.3 / +0.8", "32.9 ms", "97.75%") is
+// right-aligned.
 bool LooksNumeric(const std::string& cell) {
-  if (cell.empty()) return false;
-  for (char c : cell) {
-    if (!std::isdigit(static_cast<unsigned char>(c)) &&
-        std::string(" .,+-/%()").find(c) == std::string::npos) {
-      return false;
-    }
-  }
-  return std::any_of(cell.begin(), cell.end(), [](char c) { return std::isdigit(c); });
+  size_t i = 0;
+  if (i < cell.size() && (cell[i] == '-' || cell[i] == '+')) ++i;
+  return i < cell.size() && std::isdigit(static_cast<unsigned char>(cell[i]));
 }
 
 const char* kStyle =

@@ -21,12 +21,16 @@ TEST(Report, EscapesHtml) {
 TEST(Report, PipeTablesBecomeHtmlTables) {
   const std::string html = TablesToHtml(
       "Table 1: title <x>\n\n| metric | cao-1 |\n|---|---:|\n| Chamfer (mm) | 0.281 |\n"
-      "| keyframes / lost | 36 / 0 |\n| mode | RGB-D |\n\nafter\n| no | rule |\n");
+      "| keyframes / lost | 36 / 0 |\n| mode | RGB-D |\n| time | 32.9 ms |\n| drift | -0.8 to "
+      "+0.9% "
+      "|\n\nafter\n| no | rule |\n");
   EXPECT_THAT(html, HasSubstr("<p>Table 1: title &lt;x&gt;</p>"));
   EXPECT_THAT(html, HasSubstr("<tr><th>metric</th><th>cao-1</th></tr>"));
   EXPECT_THAT(html, HasSubstr("<tr><td>Chamfer (mm)</td><td class=\"n\">0.281</td></tr>"));
   EXPECT_THAT(html, HasSubstr("<td class=\"n\">36 / 0</td>"));
   EXPECT_THAT(html, HasSubstr("<td>RGB-D</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"n\">32.9 ms</td>"));
+  EXPECT_THAT(html, HasSubstr("<td class=\"n\">-0.8 to +0.9%</td>"));
   EXPECT_THAT(html, Not(HasSubstr("---")));
   EXPECT_THAT(html, HasSubstr("<p>after</p>"));
   // A table without a rule has no header row.
