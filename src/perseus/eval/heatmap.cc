@@ -67,7 +67,7 @@ cv::Mat RenderHeatmap(const PointCloud& colored, const HeatmapOptions& options,
     const Eigen::Matrix3d axes = mapping::PrincipalAxes(colored.points, &mean);
     const cv::Rect plot(10, top, plot_w, plot_h);
     const mapping::OrthographicView view =
-        mapping::FitView(colored.points, {}, mean, axes.col(0), axes.col(1), plot);
+        mapping::FitView(colored.points, mean, axes.col(0), axes.col(1), plot);
     std::vector<cv::Vec3b> bgr(colored.size());
     for (size_t i = 0; i < colored.size(); ++i) {
       bgr[i] = cv::Vec3b(colored.colors[i][2], colored.colors[i][1], colored.colors[i][0]);

@@ -1,6 +1,7 @@
 #include "perseus/mapping/map_picture.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -37,11 +38,9 @@ Eigen::Matrix3d PrincipalAxes(const std::vector<Eigen::Vector3f>& points, Eigen:
   return axes;
 }
 
-OrthographicView FitView(const std::vector<Eigen::Vector3f>& points,
-                         const std::vector<bool>& selected, const Eigen::Vector3d& centre,
+OrthographicView FitView(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& centre,
                          const Eigen::Vector3d& right, const Eigen::Vector3d& up,
                          const cv::Rect& area, double px_per_unit) {
-  PERSEUS_REQUIRE(selected.empty() || selected.size() == points.size());
   PERSEUS_REQUIRE(area.width > 0 && area.height > 0);
   OrthographicView view;
   view.centre = centre;
@@ -50,9 +49,8 @@ OrthographicView FitView(const std::vector<Eigen::Vector3f>& points,
   view.away = view.right.cross(view.up);
   double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
   bool any = false;
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!selected.empty() && !selected[i]) continue;
-    const Eigen::Vector3d d = points[i].cast<double>() - centre;
+  for (const Eigen::Vector3f& point : points) {
+    const Eigen::Vector3d d = point.cast<double>() - centre;
     const double x = view.right.dot(d), y = view.up.dot(d);
     if (!any) x0 = x1 = x, y0 = y1 = y;
     x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
@@ -146,17 +144,16 @@ cv::Mat RenderMapPicture(const SegmentedMap& map, const std::vector<Eigen::Vecto
     second_half[i] = !first_half[i];
   }
 
-  // Colours: a target point its class's, any other the image's.
+  // Colours: a target point its class's (red for a label without a class), any other the image's.
+  std::array<Color8, 256> class_colour;
+  class_colour.fill(Color8(255, 0, 0));
+  for (const ClassInfo& k : classes) class_colour[k.label] = k.color;
   std::vector<cv::Vec3b> bgr(cloud.size());
   for (size_t i = 0; i < cloud.size(); ++i) {
     const uint8_t label = cloud.labels.empty() ? 0 : cloud.labels[i];
-    Color8 c = cloud.colors.empty() ? Color8(170, 170, 170) : cloud.colors[i];
-    if (label > 0) {
-      c = Color8(255, 0, 0);
-      for (const ClassInfo& k : classes) {
-        if (k.label == label) c = k.color;
-      }
-    }
+    const Color8 c = label > 0              ? class_colour[label]
+                     : cloud.colors.empty() ? Color8(170, 170, 170)
+                                            : cloud.colors[i];
     bgr[i] = cv::Vec3b(c[2], c[1], c[0]);
   }
 
@@ -179,11 +176,11 @@ cv::Mat RenderMapPicture(const SegmentedMap& map, const std::vector<Eigen::Vecto
                                      fit2 = half_and_path(second_half);
   const cv::Rect inner1(area1.x + 8, area1.y + 8, area1.width - 16, area1.height - 16);
   const cv::Rect inner2(area2.x + 8, area2.y + 8, area2.width - 16, area2.height - 16);
-  OrthographicView view1 = FitView(fit1, {}, mean, along, across, inner1);
-  OrthographicView view2 = FitView(fit2, {}, mean, along, -across, inner2);
+  OrthographicView view1 = FitView(fit1, mean, along, across, inner1);
+  OrthographicView view2 = FitView(fit2, mean, along, -across, inner2);
   const double scale = std::min(view1.px_per_unit, view2.px_per_unit);
-  view1 = FitView(fit1, {}, mean, along, across, inner1, scale);
-  view2 = FitView(fit2, {}, mean, along, -across, inner2, scale);
+  view1 = FitView(fit1, mean, along, across, inner1, scale);
+  view2 = FitView(fit2, mean, along, -across, inner2, scale);
 
   cv::Mat depth(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   SplatPoints(view1, cloud.points, bgr, first_half, options.point_radius_px, area1, &image, &depth);

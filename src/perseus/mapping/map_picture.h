@@ -40,11 +40,9 @@ struct OrthographicView {
 // right-handed frame), from a subsample of at most 100 000 points. Identity for an empty cloud.
 Eigen::Matrix3d PrincipalAxes(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3d* mean);
 
-// The view along `away` (right × up) with `right` and `up` as image axes, centred on the
-// selected points (all when `selected` is empty) in `area` and scaled so that they fit into it
-// (or at `px_per_unit` when that is > 0).
-OrthographicView FitView(const std::vector<Eigen::Vector3f>& points,
-                         const std::vector<bool>& selected, const Eigen::Vector3d& centre,
+// The view along `away` (right × up) with `right` and `up` as image axes, centred on the points
+// in `area` and scaled so that they fit into it (or at `px_per_unit` when that is > 0).
+OrthographicView FitView(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& centre,
                          const Eigen::Vector3d& right, const Eigen::Vector3d& up,
                          const cv::Rect& area, double px_per_unit = 0);
 

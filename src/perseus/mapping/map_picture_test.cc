@@ -127,7 +127,7 @@ TEST(SplatPoints, TheNearerPointWinsWhateverTheOrder) {
   const std::vector<Eigen::Vector3f> points = {{0, 0, 1}, {0, 0, -1}, {0, 0, 2}};
   const std::vector<cv::Vec3b> colours = {{1, 1, 1}, {2, 2, 2}, {3, 3, 3}};
   const cv::Rect area(0, 0, 21, 21);
-  const OrthographicView view = FitView({{-1, -1, 0}, {1, 1, 0}}, {}, Eigen::Vector3d::Zero(),
+  const OrthographicView view = FitView({{-1, -1, 0}, {1, 1, 0}}, Eigen::Vector3d::Zero(),
                                         Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), area);
   EXPECT_DOUBLE_EQ(view.px_per_unit, 10.5);
   const cv::Point2d centre = view.Project(Eigen::Vector3d::Zero());

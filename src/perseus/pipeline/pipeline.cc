@@ -582,15 +582,13 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     std::vector<int> indices;
     // keyframes.png: six keyframes spread over the run (the first and the last among them).
     std::vector<mapping::KeyframeTile> tiles;
+    std::vector<bool> on_sheet(kfs.size(), false);
     const size_t sheet_rows = std::min<size_t>(6, kfs.size());
-    auto on_sheet = [&](size_t k) {
-      for (size_t i = 0; i < sheet_rows; ++i) {
-        const size_t at =
-            sheet_rows == 1 ? 0 : (i * (kfs.size() - 1) + (sheet_rows - 1) / 2) / (sheet_rows - 1);
-        if (at == k) return true;
-      }
-      return false;
-    };
+    for (size_t i = 0; i < sheet_rows; ++i) {
+      on_sheet[sheet_rows == 1 ? 0
+                               : (i * (kfs.size() - 1) + (sheet_rows - 1) / 2) / (sheet_rows - 1)] =
+          true;
+    }
     for (size_t k = 0; k < kfs.size(); ++k) {
       const Sim3& to_out = keyframe_out_from_slam(kfs[k]);
       const double s = to_out.scale();
@@ -608,7 +606,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         }
       }
       v.depth = d;
-      if (on_sheet(k)) {
+      if (on_sheet[k]) {
         tiles.push_back({kfs[k].frame_index, map_kfs[k].image, map_kfs[k].labels, d});
       }
       views.push_back(std::move(v));
@@ -722,7 +720,7 @@ slam::DepthPriorKind ParseDepthKind(const std::string& text, const std::string& 
   return slam::DepthPriorKind::kMeasured;
 }
 
-std::string FormatRunSummary(const RunSummary& s) {
+std::string FormatRunSummaryTable(const RunSummary& s) {
   std::string t;
   auto row = [&](const std::string& k, const std::string& v) {
     t += fmt::format("| {:<36} | {:>22} |\n", k, v);
@@ -777,9 +775,13 @@ std::string FormatRunSummary(const RunSummary& s) {
       row("  RMSE after its correction", fmt::format("{:.3f} mm", s.scale_drift.rmse_after_mm));
     }
   }
-  t += fmt::format("outputs in {} (open report.html: the map, six keyframes, these figures)\n",
-                   s.out_dir);
   return t;
+}
+
+std::string FormatRunSummary(const RunSummary& s) {
+  return FormatRunSummaryTable(s) +
+         fmt::format("outputs in {} (open report.html: the map, six keyframes, these figures)\n",
+                     s.out_dir);
 }
 
 }  // namespace perseus::pipeline

@@ -224,7 +224,9 @@ RunSummary RunPipeline(const PipelineOptions& options);
 // (the option or the file and key it came from).
 slam::DepthPriorKind ParseDepthKind(const std::string& text, const std::string& what);
 
-// The table printed at the end of `perseus run`.
+// The table printed at the end of `perseus run`, and a line saying where the outputs are.
 std::string FormatRunSummary(const RunSummary& summary);
+// The table alone.
+std::string FormatRunSummaryTable(const RunSummary& summary);
 
 }  // namespace perseus::pipeline

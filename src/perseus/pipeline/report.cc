@@ -133,11 +133,7 @@ std::string TablesToHtml(const std::string& text) {
 }
 
 void WriteRunReport(const std::string& dir, const RunSummary& summary) {
-  // The summary table without its last line, which points at this page.
-  std::string table = FormatRunSummary(summary);
-  const size_t outputs = table.rfind("outputs in ");
-  if (outputs != std::string::npos) table.erase(outputs);
-  std::string body = TablesToHtml(table);
+  std::string body = TablesToHtml(FormatRunSummaryTable(summary));
   if (!summary.warnings.empty()) {
     body += "<h2>Warnings</h2>\n<ul>\n";
     for (const auto& w : summary.warnings) body += "<li>" + HtmlEscape(w) + "</li>\n";

@@ -200,17 +200,7 @@ void BuildPath(const LumenSpec& spec, const SurfaceIndex& index, double z0, doub
                double search_radius, Phantom* ph) {
   const double dz = 0.5;
   // Signed clearance: negative outside the lumen (behind the wall, by the inward face normal).
-  auto clearance = [&](const Vec3& q) {
-    const ClosestPointResult c = index.ClosestPoint(q);
-    const Eigen::Vector3i& tri = ph->triangles[c.prim];
-    const Vec3 a = ph->vertices[tri[0]].cast<double>(), b = ph->vertices[tri[1]].cast<double>(),
-               cc = ph->vertices[tri[2]].cast<double>();
-    Vec3 n = (b - a).cross(cc - a);
-    const Vec3 vn =
-        (ph->normals[tri[0]] + ph->normals[tri[1]] + ph->normals[tri[2]]).cast<double>();
-    if (n.dot(vn) < 0) n = -n;
-    return n.dot(q - c.point) >= 0 ? c.distance : -c.distance;
-  };
+  auto clearance = [&](const Vec3& q) { return WallClearance(*ph, index, q); };
   std::vector<Vec3> pts;
   for (double z = z0; z <= z1 + 1e-9; z += dz) {
     const Frame f = FrameAt(spec.centre, z);
