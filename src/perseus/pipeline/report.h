@@ -10,11 +10,9 @@
 
 #include "perseus/pipeline/benchmark.h"
 #include "perseus/pipeline/pipeline.h"
+#include "perseus/util/html.h"
 
 namespace perseus::pipeline {
-
-// `text` with &, <, > and " escaped for HTML.
-std::string HtmlEscape(const std::string& text);
 
 // Markdown-style pipe tables ("| a | b |" rows, a "|---|" rule under the header) as HTML tables,
 // numbers right-aligned; every other non-empty line as a paragraph.

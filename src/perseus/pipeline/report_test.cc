@@ -14,10 +14,6 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-TEST(Report, EscapesHtml) {
-  EXPECT_EQ(HtmlEscape("a < b & \"c\" > d"), "a &lt; b &amp; &quot;c&quot; &gt; d");
-}
-
 TEST(Report, PipeTablesBecomeHtmlTables) {
   const std::string html = TablesToHtml(
       "Table 1: title <x>\n\n| metric | cao-1 |\n|---|---:|\n| Chamfer (mm) | 0.281 |\n"

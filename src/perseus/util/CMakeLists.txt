@@ -10,5 +10,5 @@ if(PERSEUS_BUILD_TESTS)
 endif()
 
 perseus_test(NAME util SRCS check_test.cc bounded_queue_test.cc progress_test.cc random_test.cc
-  file_util_test.cc statistics_test.cc
+  file_util_test.cc statistics_test.cc html_test.cc
   DEPS perseus::util)
