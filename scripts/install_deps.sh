@@ -21,6 +21,7 @@ core=(
   libembree-dev libtbb-dev     # ray casting for the simulator, parallel loops
   libnanoflann-dev             # k-d trees for closest-point metrics
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
+  libjs-three                  # three.js: the map in 3D in the browser (map.html)
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg                       # video encoding/decoding through OpenCV
 )

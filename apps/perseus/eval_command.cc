@@ -229,7 +229,7 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(GreaterThan(0));
   cmd->add_option("--out", a->out_dir,
-                  "Output folder: eval.json, table.md, <run>_heatmap.ply and <run>_heatmap.png");
+                  "Output folder: eval.json, table.md, <run>_heatmap.ply, .png and .html (3D)");
   cmd->callback([a] { Run(*a); });
 }
 

@@ -196,10 +196,30 @@ RunEvaluation EvaluateRun(const RunInputs& run, const Reference& ref,
     ev.heatmap_ply = (fs::path(options.out_dir) / (stem + "_heatmap.ply")).string();
     ev.heatmap_png = (fs::path(options.out_dir) / (stem + "_heatmap.png")).string();
     WritePly(ev.heatmap_ply, colored);
-    WritePng(ev.heatmap_png,
-             RenderHeatmap(colored, options.heatmap,
-                           fmt::format("{}: closest-point distance to CT (median {:.3f} mm)", stem,
-                                       ev.map->median_mm)));
+    const std::string title =
+        fmt::format("{}: closest-point distance to CT (median {:.3f} mm)", stem, ev.map->median_mm);
+    WritePng(ev.heatmap_png, RenderHeatmap(colored, options.heatmap, title));
+    // The same in 3D, the CT (and its target) beside it as layers to turn on.
+    std::vector<mapping::ViewerLayer> layers = {
+        mapping::CloudLayer(fmt::format("map by distance to the CT (blue 0, red {} mm and more)",
+                                        options.heatmap.max_mm),
+                            colored, Color8(0, 0, 255))};
+    auto hidden_in_one_colour = [&](const std::string& name, const PointCloud& cloud,
+                                    const Color8& colour) {
+      mapping::ViewerLayer layer{name, cloud.points, std::vector<Color8>(cloud.size(), colour)};
+      layer.swatch = colour;
+      layer.visible = false;
+      layers.push_back(std::move(layer));
+    };
+    hidden_in_one_colour("CT surface", ref.ct, Color8(120, 160, 200));
+    if (ref.ct_target) hidden_in_one_colour("CT target", *ref.ct_target, Color8(255, 140, 0));
+    const std::string html = (fs::path(options.out_dir) / (stem + "_heatmap.html")).string();
+    try {
+      mapping::WriteMapViewer(html, layers, {}, title, options.viewer);
+      ev.heatmap_html = html;
+    } catch (const InputError& e) {
+      warn(fmt::format("{} not written: {}", fs::path(html).filename().string(), e.what()));
+    }
   }
   if (target_raw) {
     if (ref.ct_target) {
@@ -433,7 +453,10 @@ std::string FormatJson(const std::vector<RunEvaluation>& runs, const EvaluateOpt
            t.has_global_ba ? nlohmann::json(t.ms_per_frame_after_global_ba) : nlohmann::json()},
           {"ms_by_phase", t.ms_by_phase}};
     }
-    if (!r.heatmap_ply.empty()) j["heatmap"] = {{"ply", r.heatmap_ply}, {"png", r.heatmap_png}};
+    if (!r.heatmap_ply.empty()) {
+      j["heatmap"] = {{"ply", r.heatmap_ply}, {"png", r.heatmap_png}};
+      if (!r.heatmap_html.empty()) j["heatmap"]["html"] = r.heatmap_html;
+    }
     j["warnings"] = r.warnings;
     root["runs"].push_back(j);
   }

@@ -14,6 +14,7 @@
 #include "perseus/eval/timing.h"
 #include "perseus/eval/trajectory_metrics.h"
 #include "perseus/geometry/sim3.h"
+#include "perseus/mapping/map_viewer.h"
 #include "perseus/registration/icp.h"
 
 namespace perseus::eval {
@@ -65,7 +66,9 @@ struct EvaluateOptions {
   SegmentationPrecisionOptions segmentation;
   TrajectoryMetricsOptions trajectory;
   HeatmapOptions heatmap;
-  // Folder for the per-run heat maps (<name>_heatmap.ply / .png); empty: none written.
+  // The heat map's 3D page (<name>_heatmap.html; its unit is always mm).
+  mapping::MapViewerOptions viewer;
+  // Folder for the per-run heat maps (<name>_heatmap.ply / .png / .html); empty: none written.
   std::string out_dir;
   bool Check() const;
 };
@@ -92,7 +95,9 @@ struct RunEvaluation {
   std::optional<SegmentationPrecision> segmentation;
   std::optional<TrajectoryMetrics> trajectory;
   std::optional<TimingSummary> timing;
-  std::string heatmap_ply, heatmap_png;
+  // The heat map as a PLY and a picture, and in 3D in the browser with the CT beside it (empty
+  // when three.js is missing: a warning says so).
+  std::string heatmap_ply, heatmap_png, heatmap_html;
   std::vector<std::string> warnings;
 };
 

@@ -132,6 +132,13 @@ TEST(Evaluate, KnownPlacementTwoRunsSideBySide) {
   const cv::Mat png = cv::imread(runs[1].heatmap_png);
   EXPECT_EQ(png.cols, options.heatmap.width);
   EXPECT_EQ(png.rows, options.heatmap.height);
+  // And in 3D: the map by distance, the CT and its target as layers that start hidden.
+  ASSERT_FALSE(runs[1].heatmap_html.empty());
+  const std::string page = ReadTextFile(runs[1].heatmap_html);
+  EXPECT_NE(page.find("\"name\":\"CT surface\""), std::string::npos);
+  EXPECT_NE(page.find("\"name\":\"CT target\""), std::string::npos);
+  EXPECT_NE(page.find("\"visible\":false"), std::string::npos);
+  EXPECT_EQ(j["runs"][1]["heatmap"]["html"], runs[1].heatmap_html);
 }
 
 TEST(Evaluate, SegmentationPrecisionFromTheRunsKeyframes) {

@@ -62,6 +62,8 @@ void PipelineOptions::ValidateSettings() const {
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
   PERSEUS_CHECK(MapOptionsFor(SlamMode::kRgb).Check(),
                 "run: invalid map options for RGB mode (map.*_in_rgb_mode)");
+  PERSEUS_CHECK(viewer.max_points == 0 || viewer.Check(),
+                "run: invalid map viewer options (map.viewer_points: 0 or at least 1000)");
   PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
   PERSEUS_CHECK(scale_drift.Check(), "run: invalid scale drift options");
   PERSEUS_CHECK(robot_refinement.robot_noise_mm > 0 &&
@@ -576,6 +578,27 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     PERSEUS_CHECK(cv::imwrite(staging + "/map.png",
                               mapping::RenderMapPicture(map, path, classes, picture, title)),
                   "run: cannot write {}/map.png", options.out_dir);
+    // map.html: the same map in 3D. Without three.js the run goes on and says so.
+    if (options.viewer.max_points > 0) {
+      mapping::MapViewerOptions viewer = options.viewer;
+      viewer.unit = picture.unit;
+      std::vector<mapping::ViewerPath> paths = {{"camera path (keyframes)", path}};
+      if (summary.registered) {  // where the robot held the camera at the same instants
+        mapping::ViewerPath held{"robot-held camera", {}, Color8(0, 200, 255)};
+        for (const auto& kf : kfs) {
+          const auto base_from_ee = robot.At(kf.t_ns + summary.registration.time_offset_ns);
+          if (base_from_ee) held.points.push_back((*base_from_ee * ee_from_cam).translation());
+        }
+        paths.push_back(std::move(held));
+      }
+      try {
+        mapping::WriteMapViewer(staging + "/map.html", mapping::SegmentedMapLayers(map, classes),
+                                paths, title, viewer);
+        summary.viewer_written = true;
+      } catch (const InputError& e) {
+        summary.warnings.push_back(fmt::format("map.html not written: {}", e.what()));
+      }
+    }
   }
   {
     std::vector<eval::KeyframeView> views;

@@ -19,6 +19,9 @@
 //                                                keyframes' camera path (mapping/map_picture.h)
 //   keyframes.png                                six keyframes: the frame, its segmentation,
 //                                                its depth after BA
+//   map.html                                     the map in 3D in the browser: turn it, hide
+//                                                layers, measure between two points
+//                                                (mapping/map_viewer.h; needs libjs-three)
 //   trajectory.tum                               every frame's world_from_cam, same frame
 //                                                (SLAM's, through the one similarity)
 //   trajectory_corrected.tum                     the same with the scale drift against the
@@ -35,7 +38,8 @@
 //                                                filter flow, confident share, ms, reason
 //   summary.json                                 every number of the run
 //   report.html                                  the summary, the warnings and both pictures
-//                                                on one page (pipeline/report.h)
+//                                                on one page, a link to map.html
+//                                                (pipeline/report.h)
 #pragma once
 
 #include <cmath>
@@ -46,6 +50,7 @@
 
 #include "perseus/camera/preprocessor.h"
 #include "perseus/io/frame_source.h"
+#include "perseus/mapping/map_viewer.h"
 #include "perseus/mapping/segmented_map.h"
 #include "perseus/registration/scale_drift.h"
 #include "perseus/registration/trajectory_alignment.h"
@@ -114,6 +119,8 @@ struct PipelineOptions {
   } map_in_rgb_mode;
   // The map options a run in `mode` uses.
   mapping::SegmentedMapOptions MapOptionsFor(SlamMode mode) const;
+  // map.html, the map in 3D in the browser (mapping/map_viewer.h); max_points 0: not written.
+  mapping::MapViewerOptions viewer;
   // In RGB (monocular) mode this replaces its field of `slam`: each grid cell's target is its
   // centre's prediction plus the mean correction of its kept pixels
   // (slam::CorrespondenceOptions::cell_mean_correction), which stops the cells that are only
@@ -215,6 +222,7 @@ struct RunSummary {
   bool scale_drift_corrected = false;
   registration::ScaleDrift scale_drift;
   std::vector<std::string> class_names;  // index = label
+  bool viewer_written = false;           // map.html
   std::vector<std::string> warnings;
 };
 

@@ -97,9 +97,16 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   for (const char* f :
        {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum", "registration.yaml",
         "scale_drift.csv", "timing.csv", "frames.csv", "summary.json", "keyframes/keyframes.json",
-        "map.png", "keyframes.png", "report.html"}) {
+        "map.png", "keyframes.png", "map.html", "report.html"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
+  // The 3D page: the map's layers and both camera paths, linked from the run's page.
+  EXPECT_TRUE(s.viewer_written);
+  const std::string page = ReadTextFile(out + "/map.html");
+  EXPECT_THAT(page, HasSubstr("\"name\":\"tissue\""));
+  EXPECT_THAT(page, HasSubstr("\"name\":\"camera path (keyframes)\""));
+  EXPECT_THAT(page, HasSubstr("\"name\":\"robot-held camera\""));
+  EXPECT_THAT(ReadTextFile(out + "/report.html"), HasSubstr("<a href=\"map.html\">"));
   // The map's picture: the points drawn, the tumour in its class colour among them.
   const cv::Mat picture = cv::imread(out + "/map.png", cv::IMREAD_COLOR);
   ASSERT_FALSE(picture.empty());
@@ -323,7 +330,13 @@ TEST_F(PipelineTest, DepthPriorNonsenseIsSkippedAndReported) {
   }
   PipelineOptions o = Options(testing::TempDir() + "/run");
   o.depth = depth;
+  // Without three.js the run writes no map.html and says so; nothing else changes.
+  o.viewer.three_js_dir = testing::TempDir() + "/no-three-js";
   const RunSummary s = RunPipeline(o);
+  EXPECT_FALSE(s.viewer_written);
+  EXPECT_FALSE(fs::exists(o.out_dir + "/map.html"));
+  EXPECT_THAT(::testing::PrintToString(s.warnings),
+              HasSubstr("map.html not written: map viewer: three.js"));
   // The model runs only on the frames that become keyframes: the bad ones among those are
   // dropped and named, no others.
   EXPECT_LT(s.depth_frames, s.frames / 2);

@@ -115,8 +115,13 @@ void WriteRunReport(const std::string& dir, const RunSummary& summary) {
     for (const auto& w : summary.warnings) body += "<li>" + HtmlEscape(w) + "</li>\n";
     body += "</ul>\n";
   }
+  body += "<h2>The map</h2>\n";
+  if (summary.viewer_written) {
+    body +=
+        "<p><a href=\"map.html\">the map in 3D</a> (turn it, hide its layers, measure between "
+        "two points)</p>\n";
+  }
   body +=
-      "<h2>The map</h2>\n" +
       Picture("map.png",
               "the lumen opened along its length: target classes in colour, the "
               "keyframes' camera path over both halves") +
@@ -141,13 +146,21 @@ void WriteBenchReport(const std::string& out, const std::vector<BenchRun>& runs,
     const std::string name = fs::path(r.run_dir).filename().string();
     body += "<h2>" + HtmlEscape(name) + "</h2>\n";
     if (!r.sfm) {
-      body += "<p><a href=\"" + UrlPath(rel + "/report.html") + "\">the run's own page</a></p>\n";
+      body += "<p><a href=\"" + UrlPath(rel + "/report.html") + "\">the run's own page</a>";
+      if (r.summary.viewer_written) {
+        body += " &middot; <a href=\"" + UrlPath(rel + "/map.html") + "\">the map in 3D</a>";
+      }
+      body += "</p>\n";
       body += Picture(rel + "/map.png", name + ": the map opened along the lumen");
       body += Picture(rel + "/keyframes.png", name + ": six keyframes");
     }
     if (r.evaluation && !r.evaluation->heatmap_png.empty()) {
       body += Picture(fs::relative(r.evaluation->heatmap_png, out).string(),
                       name + ": each map point's distance to the CT");
+      if (!r.evaluation->heatmap_html.empty()) {
+        body += "<p><a href=\"" + UrlPath(fs::relative(r.evaluation->heatmap_html, out).string()) +
+                "\">the distances in 3D, with the CT</a></p>\n";
+      }
     }
   }
   WriteTextFileAtomically(out + "/report.html", Page(title, body));

@@ -55,6 +55,10 @@ TEST(Report, ARunsPageHasItsFiguresWarningsAndPictures) {
   EXPECT_THAT(html, HasSubstr("<img src=\"map.png\""));
   EXPECT_THAT(html, HasSubstr("<img src=\"keyframes.png\""));
   EXPECT_THAT(html, Not(HasSubstr("outputs in")));
+  EXPECT_THAT(html, Not(HasSubstr("map.html")));  // not written (no three.js)
+  s.viewer_written = true;
+  WriteRunReport(dir, s);
+  EXPECT_THAT(ReadTextFile(dir + "/report.html"), HasSubstr("<a href=\"map.html\">"));
 }
 
 TEST(Report, ABenchmarksPageLinksEveryRunsPictures) {
@@ -66,7 +70,9 @@ TEST(Report, ABenchmarksPageLinksEveryRunsPictures) {
   run.run_dir = out + "/cao-1-rgbd";
   eval::RunEvaluation ev;
   ev.heatmap_png = run.run_dir + "/cao-1 RGB-D_heatmap.png";
+  ev.heatmap_html = run.run_dir + "/cao-1 RGB-D_heatmap.html";
   run.evaluation = ev;
+  run.summary.viewer_written = true;
   BenchRun failed = run;
   failed.ok = false;
   failed.run_dir = out + "/never";
@@ -77,6 +83,8 @@ TEST(Report, ABenchmarksPageLinksEveryRunsPictures) {
   EXPECT_THAT(html, HasSubstr("<img src=\"cao-1-rgbd/keyframes.png\""));
   EXPECT_THAT(html, HasSubstr("<img src=\"cao-1-rgbd/cao-1%20RGB-D_heatmap.png\""));
   EXPECT_THAT(html, HasSubstr("<a href=\"cao-1-rgbd/report.html\">"));
+  EXPECT_THAT(html, HasSubstr("<a href=\"cao-1-rgbd/map.html\">"));
+  EXPECT_THAT(html, HasSubstr("<a href=\"cao-1-rgbd/cao-1%20RGB-D_heatmap.html\">"));
   EXPECT_THAT(html, Not(HasSubstr("never/map.png")));
 }
 

@@ -283,6 +283,11 @@ std::vector<Key> MakeKeys() {
       "Back-project every N-th pixel of each keyframe in each direction (1: every pixel).",
       [](auto& o) -> auto& { return o.map.output_stride; }));
   add(Field(
+      "map", "viewer_points",
+      "map.html, the map in 3D in the browser, holds at most this many points (at least "
+      "1000; 0: no map.html); larger maps are thinned, the target classes last.",
+      [](auto& o) -> auto& { return o.viewer.max_points; }));
+  add(Field(
       "map", "num_neighbours",
       "Multi-view filter: the keyframes this many positions before and after are checked.",
       [](auto& o) -> auto& { return o.map.num_neighbours; }));
