@@ -67,6 +67,15 @@ if(PERSEUS_BUILD_TESTS)
             --out ${CMAKE_CURRENT_BINARY_DIR}/never --coverage-threshold 0)
   set_tests_properties(cli_eval_bad_coverage_threshold_fails PROPERTIES
     PASS_REGULAR_EXPRESSION "--coverage-threshold: 0 is not > 0")
+  add_test(NAME cli_view_bad_max_points_fails
+    COMMAND perseus view ${PERSEUS_ANY_FILE} --out ${CMAKE_CURRENT_BINARY_DIR}/never.html
+            --max-points 10)
+  set_tests_properties(cli_view_bad_max_points_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "--max-points: 10 is not >= 1000")
+  add_test(NAME cli_view_not_a_ply_fails
+    COMMAND perseus view ${PERSEUS_ANY_FILE} --out ${CMAKE_CURRENT_BINARY_DIR}/never.html)
+  set_tests_properties(cli_view_not_a_ply_fails PROPERTIES
+    PASS_REGULAR_EXPRESSION "README.md: not a PLY file")
   add_test(NAME cli_simulate_bad_speed_fails
     COMMAND perseus simulate --out ${CMAKE_CURRENT_BINARY_DIR}/never --speed 60)
   set_tests_properties(cli_simulate_bad_speed_fails PROPERTIES

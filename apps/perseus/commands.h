@@ -44,6 +44,7 @@ void AddDemoCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddSfmCommand(CLI::App& app);
 void AddConfigCommand(CLI::App& app);
+void AddViewCommand(CLI::App& app);
 // New subcommands: declare here, define in <name>_command.cc, call in main.cc.
 
 }  // namespace perseus::cli

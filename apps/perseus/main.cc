@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   perseus::cli::AddBenchCommand(app);
   perseus::cli::AddRunCommand(app);
   perseus::cli::AddConfigCommand(app);
+  perseus::cli::AddViewCommand(app);
   perseus::cli::AddSfmCommand(app);
   perseus::cli::AddHandEyeCommand(app);
   perseus::cli::AddSimulateCommand(app);
