@@ -82,7 +82,8 @@ struct SimulatorOptions {
 
 // Changes whenever what the simulator writes for the same options changes (phantoms, rendering,
 // fiducials): caches of rendered datasets (the benchmark's) compare it, and meta.yaml records it.
-inline constexpr const char* kSimulatorVersion = "2026-12-15 fiducials seen up close";
+inline constexpr const char* kSimulatorVersion =
+    "2026-12-23 exploration ends before a closed lumen";
 
 // Everything about one simulated sequence except the images: the phantom, the camera, the
 // trajectory and the robot — what WriteDataset writes, for tests that need it in memory.
