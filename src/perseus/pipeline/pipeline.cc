@@ -28,6 +28,7 @@
 #include "perseus/models/precomputed.h"
 #include "perseus/models/segmenter.h"
 #include "perseus/pipeline/report.h"
+#include "perseus/registration/registration_picture.h"
 #include "perseus/sim/depth_corruption.h"
 #include "perseus/util/bounded_queue.h"
 #include "perseus/util/check.h"
@@ -532,6 +533,20 @@ RunSummary RunPipeline(const PipelineOptions& options) {
             e.what()));
       }
     }
+    // registration.png: the paths, each pose's distance to the robot's camera, the scale drift.
+    PERSEUS_CHECK(
+        cv::imwrite(
+            staging + "/registration.png",
+            registration::RenderRegistrationPicture(
+                registration::MakeRegistrationTrack(
+                    trajectory, robot, ee_from_cam, summary.registration,
+                    summary.scale_drift_corrected ? &summary.scale_drift : nullptr,
+                    static_cast<int64_t>(options.robot_refinement.smoothing_half_window_s * 1e9)),
+                fmt::format("registration to the robot: scale {:.4f} mm per SLAM unit, "
+                            "clock offset {:+.0f} ms",
+                            summary.registration.base_from_slam.scale(),
+                            1e-6 * summary.registration.time_offset_ns))),
+        "run: cannot write {}/registration.png", options.out_dir);
     if (summary.scale_drift_corrected) {
       for (const auto& kf : kfs) {
         keyframe_from_slam[static_cast<uint32_t>(kf.frame_index)] = summary.scale_drift.At(kf.t_ns);

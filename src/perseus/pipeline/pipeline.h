@@ -31,6 +31,9 @@
 //   masks/NNNNNN.png                             keyframe label maps (rectified geometry)
 //   registration.yaml                            base_from_slam (4×4 similarity), RMSE, inliers,
 //                                                clock offset (when a robot log is given)
+//   registration.png                             its picture: the camera paths, each pose's
+//                                                distance to the robot's camera, the scale drift
+//                                                (registration/registration_picture.h)
 //   scale_drift.csv                              the scale along the trajectory against the
 //                                                robot (knots: t_s, sigma, mm per unit)
 //   timing.csv                                   frame,t_ns,phase,ms (perseus/eval/timing.h)

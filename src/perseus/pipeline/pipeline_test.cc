@@ -97,7 +97,7 @@ TEST_F(PipelineTest, RgbdRunWithRobotRegistrationTracksTheGroundTruth) {
   for (const char* f :
        {"map.ply", "target.ply", "trajectory.tum", "trajectory_corrected.tum", "registration.yaml",
         "scale_drift.csv", "timing.csv", "frames.csv", "summary.json", "keyframes/keyframes.json",
-        "map.png", "keyframes.png", "map.html", "report.html"}) {
+        "map.png", "keyframes.png", "map.html", "registration.png", "report.html"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
   // The 3D page: the map's layers and both camera paths, linked from the run's page.

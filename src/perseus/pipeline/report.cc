@@ -127,6 +127,12 @@ void WriteRunReport(const std::string& dir, const RunSummary& summary) {
               "keyframes' camera path over both halves") +
       "<h2>Keyframes</h2>\n" +
       Picture("keyframes.png", "six keyframes: the frame, its segmentation, its depth after BA");
+  if (summary.registered) {
+    body += "<h2>Registration to the robot</h2>\n" +
+            Picture("registration.png",
+                    "the camera paths from above, each pose's distance to the robot's camera, "
+                    "the scale drift");
+  }
   body +=
       "<h2>Files</h2>\n<p>map.ply, target.ply (one PLY per target class when there are "
       "several), trajectory.tum, keyframes/, masks/, timing.csv, frames.csv, summary.json; "
@@ -153,6 +159,9 @@ void WriteBenchReport(const std::string& out, const std::vector<BenchRun>& runs,
       body += "</p>\n";
       body += Picture(rel + "/map.png", name + ": the map opened along the lumen");
       body += Picture(rel + "/keyframes.png", name + ": six keyframes");
+      if (r.summary.registered) {
+        body += Picture(rel + "/registration.png", name + ": the registration to the robot");
+      }
     }
     if (r.evaluation && !r.evaluation->heatmap_png.empty()) {
       body += Picture(fs::relative(r.evaluation->heatmap_png, out).string(),

@@ -55,10 +55,13 @@ TEST(Report, ARunsPageHasItsFiguresWarningsAndPictures) {
   EXPECT_THAT(html, HasSubstr("<img src=\"map.png\""));
   EXPECT_THAT(html, HasSubstr("<img src=\"keyframes.png\""));
   EXPECT_THAT(html, Not(HasSubstr("outputs in")));
-  EXPECT_THAT(html, Not(HasSubstr("map.html")));  // not written (no three.js)
+  EXPECT_THAT(html, Not(HasSubstr("map.html")));          // not written (no three.js)
+  EXPECT_THAT(html, Not(HasSubstr("registration.png")));  // no robot
   s.viewer_written = true;
+  s.registered = true;
   WriteRunReport(dir, s);
   EXPECT_THAT(ReadTextFile(dir + "/report.html"), HasSubstr("<a href=\"map.html\">"));
+  EXPECT_THAT(ReadTextFile(dir + "/report.html"), HasSubstr("<img src=\"registration.png\""));
 }
 
 TEST(Report, ABenchmarksPageLinksEveryRunsPictures) {

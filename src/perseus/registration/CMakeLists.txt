@@ -7,14 +7,16 @@ set(REGISTRATION_SRCS
   board_poses.cc
   trajectory_alignment.cc
   scale_drift.cc
+  registration_picture.cc
 )
 perseus_module(NAME registration
   SRCS ${REGISTRATION_SRCS}
   DEPS perseus::io perseus::camera perseus::geometry Eigen3::Eigen
-  PRIVATE_DEPS perseus_nanoflann TBB::tbb opencv_imgcodecs)
+  PRIVATE_DEPS perseus_nanoflann TBB::tbb opencv_imgcodecs opencv_imgproc)
 
 perseus_test(NAME icp SRCS icp_test.cc point_index_test.cc DEPS perseus::registration)
 perseus_test(NAME alignment SRCS hand_eye_test.cc trajectory_alignment_test.cc scale_drift_test.cc
+  registration_picture_test.cc
   DEPS perseus::registration opencv_calib3d)
 # Hand-eye on the simulator's calibration sequence (checkerboard views + robot log; a test-only
 # dependency on sim, defined later).
