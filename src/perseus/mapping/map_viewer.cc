@@ -175,6 +175,23 @@ const char* const kViewerScript = R"JS(
     render();
   }
 
+  // A checkbox in the panel's list `list` that shows and hides `object`.
+  function addToggle(list, object, colour, label) {
+    const row = document.createElement('label');
+    row.className = 'row';
+    const box = document.createElement('input');
+    box.type = 'checkbox';
+    box.checked = object.visible;
+    box.onchange = function () { object.visible = box.checked; render(); };
+    const swatch = document.createElement('span');
+    swatch.className = 'swatch';
+    swatch.style.background = colour;
+    row.appendChild(box);
+    row.appendChild(swatch);
+    row.appendChild(document.createTextNode(' ' + label));
+    document.getElementById(list).appendChild(row);
+  }
+
   // The layers: 16-bit coordinates over the bounding box, 8-bit colours.
   const lo = M.lo, step = M.step;
   const materials = [], objects = [];
@@ -199,21 +216,9 @@ const char* const kViewerScript = R"JS(
     scene.add(points);
     materials.push(material);
     objects.push(points);
-    const row = document.createElement('label');
-    row.className = 'row';
-    const box = document.createElement('input');
-    box.type = 'checkbox';
-    box.checked = layer.visible;
-    box.onchange = function () { points.visible = box.checked; render(); };
-    const swatch = document.createElement('span');
-    swatch.className = 'swatch';
-    swatch.style.background = layer.swatch;
-    row.appendChild(box);
-    row.appendChild(swatch);
-    row.appendChild(document.createTextNode(' ' + layer.name + ' (' +
+    addToggle('layers', points, layer.swatch, layer.name + ' (' +
         layer.count.toLocaleString('en') + (layer.count < layer.total ? ' of ' +
-        layer.total.toLocaleString('en') : '') + ' points)'));
-    document.getElementById('layers').appendChild(row);
+        layer.total.toLocaleString('en') : '') + ' points)');
   });
 
   // The paths, each with a dot where it starts.
@@ -231,19 +236,7 @@ const char* const kViewerScript = R"JS(
     start.position.copy(vec(p.points[0]));
     group.add(start);
     scene.add(group);
-    const row = document.createElement('label');
-    row.className = 'row';
-    const box = document.createElement('input');
-    box.type = 'checkbox';
-    box.checked = true;
-    box.onchange = function () { group.visible = box.checked; render(); };
-    const swatch = document.createElement('span');
-    swatch.className = 'swatch';
-    swatch.style.background = p.color;
-    row.appendChild(box);
-    row.appendChild(swatch);
-    row.appendChild(document.createTextNode(' ' + p.name));
-    document.getElementById('paths').appendChild(row);
+    addToggle('paths', group, p.color, p.name);
   });
 
   const size = document.getElementById('size');
