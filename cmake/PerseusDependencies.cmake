@@ -12,6 +12,10 @@ find_package(TBB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(CLI11 QUIET CONFIG)
+# cpp-httplib (the live view's server): Debian builds it as a library with a pkg-config file,
+# whose flags (OpenSSL, zlib, Brotli support) must match the header's declarations.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # nanoflann is header-only; Debian ships no CMake config for 1.4.
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)

@@ -22,6 +22,7 @@ core=(
   libnanoflann-dev             # k-d trees for closest-point metrics
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libjs-three                  # three.js: the map in 3D in the browser (map.html)
+  libcpp-httplib-dev           # the live view's HTTP server (run --live-view)
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg                       # video encoding/decoding through OpenCV
 )

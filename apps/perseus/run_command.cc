@@ -123,6 +123,10 @@ void AddRunCommand(CLI::App& app) {
           ->check(AtLeast(-1));
   cmd->add_flag("--threaded", a->threaded,
                 "Capture/preprocess/models in one thread, SLAM in another (live input)");
+  cmd->add_option("--live-view", o.live_view_port,
+                  "Serve the map as it is built at http://127.0.0.1:PORT/ (0: any free port; "
+                  "from another machine through ssh -L)")
+      ->check(CLI::Range(0, 65535));
   cmd->add_option("--window", a->window, "Frontend window in keyframes (at least 3)")
       ->check(CLI::Range(3, 1000));
   cmd->add_option("--photometric", a->photometric,

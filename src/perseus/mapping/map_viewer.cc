@@ -126,13 +126,14 @@ std::string HexColour(const Color8& c) {
 
 nlohmann::json Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// The page's script: builds the scene from PERSEUS_MAP (the data block before it).
+// The page's script: builds the scene from PERSEUS_MAP (the data block before it), or, on a live
+// page, from what the running pipeline serves.
 const char* const kViewerScript = R"JS(
 (function () {
   'use strict';
-  const M = PERSEUS_MAP;
   const panel = document.getElementById('panel');
   const status = document.getElementById('status');
+  const live = document.getElementById('live');
   function decode(text) {
     const bin = atob(text);
     const bytes = new Uint8Array(bin.length);
@@ -153,12 +154,10 @@ const char* const kViewerScript = R"JS(
   document.body.appendChild(renderer.domElement);
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0x15171c);
-  const radius = M.view.radius;
-  const camera = new THREE.PerspectiveCamera(45, window.innerWidth / window.innerHeight,
-                                             radius * 1e-3, radius * 100);
+  const camera = new THREE.PerspectiveCamera(45, window.innerWidth / window.innerHeight, 1e-3, 1e4);
   const controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.screenSpacePanning = true;
-  const centre = vec(M.view.centre);
+
   // Cut open: the half nearer than the point the view turns about is hidden, so the inside of
   // the lumen shows from any side.
   const cut = new THREE.Plane(new THREE.Vector3(0, 0, 1), 0);
@@ -167,22 +166,41 @@ const char* const kViewerScript = R"JS(
     const toward = new THREE.Vector3().subVectors(controls.target, camera.position).normalize();
     cut.setFromNormalAndCoplanarPoint(toward, controls.target);
   }
+
+  // What the page shows now (a live page replaces it with each new map).
+  let M = null;
+  let materials = [], objects = [], groups = [];
+  const shown = {};  // a layer's or path's checkbox, kept across live updates, by name
+  const size = document.getElementById('size');
+  function pointSize() { return M.point_size * Math.pow(2, Number(size.value)); }
+
   function homeView() {
+    if (!M) return;
+    const radius = M.view.radius;
+    camera.near = radius * 1e-3;
+    camera.far = radius * 100;
+    camera.updateProjectionMatrix();
     camera.up.copy(vec(M.view.up));
-    camera.position.copy(centre).addScaledVector(vec(M.view.toward_viewer), 2.6 * radius);
-    controls.target.copy(centre);
+    camera.position.copy(vec(M.view.centre))
+        .addScaledVector(vec(M.view.toward_viewer), 2.6 * radius);
+    controls.target.copy(vec(M.view.centre));
     controls.update();
     render();
   }
 
   // A checkbox in the panel's list `list` that shows and hides `object`.
-  function addToggle(list, object, colour, label) {
+  function addToggle(list, object, name, colour, label) {
+    if (name in shown) object.visible = shown[name];
     const row = document.createElement('label');
     row.className = 'row';
     const box = document.createElement('input');
     box.type = 'checkbox';
     box.checked = object.visible;
-    box.onchange = function () { object.visible = box.checked; render(); };
+    box.onchange = function () {
+      object.visible = box.checked;
+      shown[name] = box.checked;
+      render();
+    };
     const swatch = document.createElement('span');
     swatch.className = 'swatch';
     swatch.style.background = colour;
@@ -192,57 +210,73 @@ const char* const kViewerScript = R"JS(
     document.getElementById(list).appendChild(row);
   }
 
-  // The layers: 16-bit coordinates over the bounding box, 8-bit colours.
-  const lo = M.lo, step = M.step;
-  const materials = [], objects = [];
-  M.layers.forEach(function (layer, index) {
-    const q = new Uint16Array(decode(layer.positions).buffer);
-    const rgb = decode(layer.colors);
-    const n = layer.count;
-    const xyz = new Float32Array(3 * n), col = new Float32Array(3 * n);
-    for (let i = 0; i < 3 * n; ++i) {
-      xyz[i] = lo[i % 3] + step[i % 3] * q[i];
-      col[i] = rgb[i] / 255;
-    }
-    const geometry = new THREE.BufferGeometry();
-    geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
-    geometry.setAttribute('color', new THREE.BufferAttribute(col, 3));
-    const material = new THREE.PointsMaterial({size: M.point_size, vertexColors: THREE.VertexColors,
-                                               sizeAttenuation: true});
-    material.clippingPlanes = cutBox.checked ? [cut] : [];
-    const points = new THREE.Points(geometry, material);
-    points.name = layer.name;
-    points.visible = layer.visible;
-    scene.add(points);
-    materials.push(material);
-    objects.push(points);
-    addToggle('layers', points, layer.swatch, layer.name + ' (' +
-        layer.count.toLocaleString('en') + (layer.count < layer.total ? ' of ' +
-        layer.total.toLocaleString('en') : '') + ' points)');
-  });
+  function clear() {
+    objects.concat(groups).forEach(function (o) {
+      scene.remove(o);
+      o.traverse(function (c) { if (c.geometry) c.geometry.dispose(); });
+    });
+    materials.forEach(function (m) { m.dispose(); });
+    materials = [], objects = [], groups = [];
+    document.getElementById('layers').textContent = '';
+    document.getElementById('paths').textContent = '';
+  }
 
-  // The paths, each with a dot where it starts.
-  M.paths.forEach(function (p) {
-    if (p.points.length < 2) return;
-    const xyz = new Float32Array(3 * p.points.length);
-    p.points.forEach(function (q, i) { xyz.set(q, 3 * i); });
-    const geometry = new THREE.BufferGeometry();
-    geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
-    const colour = new THREE.Color(p.color);
-    const group = new THREE.Group();
-    group.add(new THREE.Line(geometry, new THREE.LineBasicMaterial({color: colour})));
-    const start = new THREE.Mesh(new THREE.SphereBufferGeometry(M.point_size * 2.5, 12, 8),
-                                 new THREE.MeshBasicMaterial({color: colour}));
-    start.position.copy(vec(p.points[0]));
-    group.add(start);
-    scene.add(group);
-    addToggle('paths', group, p.color, p.name);
-  });
+  function show(data) {
+    clear();
+    M = data;
+    // The layers: 16-bit coordinates over the bounding box, 8-bit colours.
+    const lo = M.lo, step = M.step;
+    M.layers.forEach(function (layer) {
+      const q = new Uint16Array(decode(layer.positions).buffer);
+      const rgb = decode(layer.colors);
+      const n = layer.count;
+      const xyz = new Float32Array(3 * n), col = new Float32Array(3 * n);
+      for (let i = 0; i < 3 * n; ++i) {
+        xyz[i] = lo[i % 3] + step[i % 3] * q[i];
+        col[i] = rgb[i] / 255;
+      }
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
+      geometry.setAttribute('color', new THREE.BufferAttribute(col, 3));
+      const material = new THREE.PointsMaterial({size: pointSize(),
+                                                 vertexColors: THREE.VertexColors,
+                                                 sizeAttenuation: true});
+      material.clippingPlanes = cutBox.checked ? [cut] : [];
+      const points = new THREE.Points(geometry, material);
+      points.name = layer.name;
+      points.visible = layer.visible;
+      scene.add(points);
+      materials.push(material);
+      objects.push(points);
+      addToggle('layers', points, layer.name, layer.swatch, layer.name + ' (' +
+          layer.count.toLocaleString('en') + (layer.count < layer.total ? ' of ' +
+          layer.total.toLocaleString('en') : '') + ' points)');
+    });
+    // The paths, each with a dot where it starts.
+    M.paths.forEach(function (p) {
+      if (p.points.length < 2) return;
+      const xyz = new Float32Array(3 * p.points.length);
+      p.points.forEach(function (q, i) { xyz.set(q, 3 * i); });
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
+      const colour = new THREE.Color(p.color);
+      const group = new THREE.Group();
+      group.add(new THREE.Line(geometry, new THREE.LineBasicMaterial({color: colour})));
+      const start = new THREE.Mesh(new THREE.SphereBufferGeometry(M.point_size * 2.5, 12, 8),
+                                   new THREE.MeshBasicMaterial({color: colour}));
+      start.position.copy(vec(p.points[0]));
+      group.add(start);
+      scene.add(group);
+      groups.push(group);
+      addToggle('paths', group, 'path: ' + p.name, p.color, p.name);
+    });
+    document.getElementById('unit').textContent = M.unit;
+    render();
+  }
 
-  const size = document.getElementById('size');
   size.oninput = function () {
-    const s = M.point_size * Math.pow(2, Number(size.value));
-    materials.forEach(function (m) { m.size = s; });
+    if (!M) return;
+    materials.forEach(function (m) { m.size = pointSize(); });
     render();
   };
 
@@ -252,11 +286,12 @@ const char* const kViewerScript = R"JS(
   scene.add(markers);
   const raycaster = new THREE.Raycaster();
   function pick(event) {
+    if (!M) return null;
     const rect = renderer.domElement.getBoundingClientRect();
     const ndc = new THREE.Vector2(((event.clientX - rect.left) / rect.width) * 2 - 1,
                                   -((event.clientY - rect.top) / rect.height) * 2 + 1);
     raycaster.setFromCamera(ndc, camera);
-    raycaster.params.Points.threshold = materials.length ? 0.75 * materials[0].size : 0.1;
+    raycaster.params.Points.threshold = 0.75 * pointSize();
     const hits = raycaster.intersectObjects(objects.filter(function (o) { return o.visible; }))
         .filter(function (h) { return !cutBox.checked || cut.distanceToPoint(h.point) >= 0; });
     return hits.length ? hits[0].point.clone() : null;
@@ -265,7 +300,7 @@ const char* const kViewerScript = R"JS(
   function showMeasure() {
     while (markers.children.length) markers.remove(markers.children[0]);
     // Drawn over the points (no depth test), so that a mark on the wall stays in sight.
-    const ball = new THREE.SphereBufferGeometry(M.point_size * 3, 12, 8);
+    const ball = new THREE.SphereBufferGeometry(M ? M.point_size * 3 : 0.1, 12, 8);
     const red = new THREE.MeshBasicMaterial({color: 0xff3b30, depthTest: false});
     picked.forEach(function (p) {
       const m = new THREE.Mesh(ball, red);
@@ -328,7 +363,39 @@ const char* const kViewerScript = R"JS(
   });
   status.textContent = '';
   panel.style.display = 'block';
-  homeView();
+
+  const first = PERSEUS_MAP;
+  if (!first.live) {  // a page of its own: its one map
+    show(first);
+    homeView();
+    return;
+  }
+  // A live page: the running pipeline's map, asked for once a second. The view is set on the
+  // first map with points and left to the user after that.
+  let version = -1, viewed = false;
+  function poll() {
+    fetch(first.live + '?seen=' + version, {cache: 'no-store'})
+        .then(function (r) { return r.json(); })
+        .then(function (reply) {
+          live.textContent = reply.status;
+          if (reply.version !== version && reply.map) {
+            version = reply.version;
+            show(reply.map);
+            const points = reply.map.layers.reduce(function (n, l) { return n + l.count; }, 0);
+            if (!viewed && points > 0) {
+              homeView();
+              viewed = true;
+            }
+          }
+          setTimeout(poll, 1000);
+        })
+        .catch(function () {
+          live.textContent = 'the run has ended (or its server stopped): its map is in map.html ' +
+                             'in the run folder';
+        });
+  }
+  live.textContent = 'waiting for the run\u2026';
+  poll();
 })();
 )JS";
 
@@ -348,14 +415,16 @@ const char* const kViewerPage = R"HTML(<!DOCTYPE html>
             vertical-align: middle; }}
   .help {{ color: #a8a8a8; font-size: 12px; margin-top: 8px; }}
   #measure {{ color: #ff7b72; margin-top: 6px; min-height: 1em; }}
+  #live {{ color: #9ecbff; margin-bottom: 6px; }}
   #status {{ position: absolute; top: 45%; width: 100%; text-align: center; }}
   button {{ margin-right: 6px; }}
 </style>
 </head>
 <body>
-<div id="status">loading {points} points&hellip;</div>
+<div id="status">loading&hellip;</div>
 <div id="panel">
   <h1>{title}</h1>
+  <div id="live"></div>
   <div id="layers"></div>
   <div id="paths"></div>
   <label class="row"><input type="checkbox" id="cut" checked> cut open (hide the near half)</label>
@@ -365,7 +434,7 @@ const char* const kViewerPage = R"HTML(<!DOCTYPE html>
   <div id="measure"></div>
   <div class="help">drag: turn &middot; right-drag: pan &middot; wheel: zoom &middot;
     double-click: turn about that point &middot; shift+click two points: their distance
-    &middot; r: reset view. Coordinates in {unit}.</div>
+    &middot; r: reset view. Coordinates in <span id="unit">{unit}</span>.</div>
 </div>
 <script>
 {three}
@@ -438,18 +507,13 @@ std::string ReadScript(const std::string& path) {
 
 }  // namespace
 
-std::string MapViewerHtml(const std::vector<ViewerLayer>& layers,
-                          const std::vector<ViewerPath>& paths, const std::string& title,
-                          const MapViewerOptions& options) {
+std::string MapViewerData(const std::vector<ViewerLayer>& layers,
+                          const std::vector<ViewerPath>& paths, const MapViewerOptions& options) {
   PERSEUS_CHECK(options.Check(), "map viewer: invalid options (max_points {} < 1000?)",
                 options.max_points);
   for (const ViewerLayer& layer : layers) {
     PERSEUS_REQUIRE(layer.colors.size() == layer.points.size(), "layer {}", layer.name);
   }
-  const std::string three = ReadScript(options.three_js_dir + "/three.min.js");
-  const std::string controls =
-      ReadScript(options.three_js_dir + "/examples/js/controls/OrbitControls.js");
-
   const std::vector<std::vector<size_t>> selected = SelectViewerPoints(layers, options.max_points);
   std::vector<Eigen::Vector3f> all, shown;  // every point of the page; those of visible layers
   for (size_t l = 0; l < layers.size(); ++l) {
@@ -512,16 +576,31 @@ std::string MapViewerHtml(const std::vector<ViewerLayer>& layers,
                               {"positions", Base64Encode(q.data(), q.size())},
                               {"colors", Base64Encode(rgb.data(), rgb.size())}});
   }
-  std::string data_text = data.dump();
+  std::string text = data.dump();
   // "</" cannot appear inside a <script> element; "<\/" is the same JSON string.
-  for (size_t at = data_text.find("</"); at != std::string::npos; at = data_text.find("</", at)) {
-    data_text.replace(at, 2, "<\\/");
+  for (size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at)) {
+    text.replace(at, 2, "<\\/");
   }
+  return text;
+}
 
+std::string MapViewerPage(const std::string& data, const std::string& title,
+                          const MapViewerOptions& options) {
+  PERSEUS_CHECK(options.Check(), "map viewer: invalid options (max_points {} < 1000?)",
+                options.max_points);
+  const std::string three = ReadScript(options.three_js_dir + "/three.min.js");
+  const std::string controls =
+      ReadScript(options.three_js_dir + "/examples/js/controls/OrbitControls.js");
   return fmt::format(kViewerPage, fmt::arg("title", HtmlEscape(title)),
-                     fmt::arg("points", all.size()), fmt::arg("unit", HtmlEscape(options.unit)),
-                     fmt::arg("three", three), fmt::arg("controls", controls),
-                     fmt::arg("data", data_text), fmt::arg("script", kViewerScript));
+                     fmt::arg("unit", HtmlEscape(options.unit)), fmt::arg("three", three),
+                     fmt::arg("controls", controls), fmt::arg("data", data),
+                     fmt::arg("script", kViewerScript));
+}
+
+std::string MapViewerHtml(const std::vector<ViewerLayer>& layers,
+                          const std::vector<ViewerPath>& paths, const std::string& title,
+                          const MapViewerOptions& options) {
+  return MapViewerPage(MapViewerData(layers, paths, options), title, options);
 }
 
 void WriteMapViewer(const std::string& path, const std::vector<ViewerLayer>& layers,

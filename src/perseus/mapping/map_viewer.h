@@ -65,8 +65,20 @@ ViewerLayer CloudLayer(const std::string& name, const PointCloud& cloud, const C
 std::vector<std::vector<size_t>> SelectViewerPoints(const std::vector<ViewerLayer>& layers,
                                                     int max_points);
 
-// The page's text. Each path with two or more points is drawn as a line with a dot where it
-// starts. Throws InputError naming the file when a three.js file is missing or unreadable.
+// The page's data: a JSON object with the points of each layer (encoded as above), the paths and
+// the first view. `"live": URL` in place of it makes a live page, which asks URL once a second
+// for {"version": N, "status": TEXT, "map": DATA} and shows each new version's map (the map may
+// be left out when the version is the one the page asked with, `?seen=N`; pipeline/live_view.h).
+std::string MapViewerData(const std::vector<ViewerLayer>& layers,
+                          const std::vector<ViewerPath>& paths, const MapViewerOptions& options);
+
+// The page around `data` (MapViewerData's, or a live page's {"live": URL}). Throws InputError
+// naming the file when a three.js file is missing or unreadable.
+std::string MapViewerPage(const std::string& data, const std::string& title,
+                          const MapViewerOptions& options);
+
+// MapViewerPage(MapViewerData(...)). Each path with two or more points is drawn as a line with a
+// dot where it starts.
 std::string MapViewerHtml(const std::vector<ViewerLayer>& layers,
                           const std::vector<ViewerPath>& paths, const std::string& title,
                           const MapViewerOptions& options);

@@ -27,6 +27,7 @@
 #include "perseus/models/model_card.h"
 #include "perseus/models/precomputed.h"
 #include "perseus/models/segmenter.h"
+#include "perseus/pipeline/live_view.h"
 #include "perseus/pipeline/report.h"
 #include "perseus/registration/registration_picture.h"
 #include "perseus/sim/depth_corruption.h"
@@ -63,6 +64,8 @@ void PipelineOptions::ValidateSettings() const {
   PERSEUS_CHECK(map.Check(), "run: invalid map options");
   PERSEUS_CHECK(MapOptionsFor(SlamMode::kRgb).Check(),
                 "run: invalid map options for RGB mode (map.*_in_rgb_mode)");
+  PERSEUS_CHECK(live_view_port >= -1 && live_view_port <= 65535,
+                "run: --live-view: {} is not a port (0..65535; 0: any free one)", live_view_port);
   PERSEUS_CHECK(viewer.max_points == 0 || viewer.Check(),
                 "run: invalid map viewer options (map.viewer_points: 0 or at least 1000)");
   PERSEUS_CHECK(registration.Check(), "run: invalid registration options");
@@ -308,6 +311,70 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   std::map<int64_t, int64_t> frame_t_ns;
   std::map<int64_t, double> depth_ms;  // frames the depth model ran on (inside Track())
 
+  // Each keyframe's label map, segmented once: when the live view first shows the keyframe, or
+  // after the stream. The model sees the same rectified keyframe image either way.
+  std::map<int, cv::Mat> labels_by_frame;
+  auto labels_of = [&](const slam::KeyframeResult& kf) -> const cv::Mat& {
+    auto found = labels_by_frame.find(kf.frame_index);
+    if (found != labels_by_frame.end()) return found->second;
+    Stopwatch sw;
+    const models::FrameRef ref{kf.frame_index, kf.t_ns};
+    cv::Mat labels;
+    if (seg_precomputed) {
+      const cv::Mat raw_sized(stages.raw_size, CV_8UC3, cv::Scalar::all(0));
+      labels = pre.ProcessLabels(segmenter->Segment(raw_sized, ref).labels);
+    } else {
+      labels = segmenter->Segment(kf.image, ref).labels;
+    }
+    double max_label = 0;
+    cv::minMaxLoc(labels, nullptr, &max_label);
+    PERSEUS_CHECK(max_label < static_cast<double>(classes.size()),
+                  "run: the segmentation of frame {} has label {}, but {} names only {} "
+                  "classes",
+                  kf.frame_index, max_label, options.segmentation, classes.size());
+    const double ms = sw.ElapsedMs();
+    summary.ms_segmentation += ms;
+    timing_rows.push_back(fmt::format("{},{},segmentation,{:.4f}\n", kf.frame_index, kf.t_ns, ms));
+    return labels_by_frame.emplace(kf.frame_index, std::move(labels)).first->second;
+  };
+
+  // The live view: the keyframes' depth grids with their current poses, once a second.
+  std::unique_ptr<LiveViewServer> live;
+  mapping::MapViewerOptions live_viewer = options.viewer;
+  live_viewer.unit = depth ? "mm" : "SLAM units";  // a depth prior makes SLAM metric
+  if (live_viewer.max_points == 0) live_viewer.max_points = mapping::MapViewerOptions().max_points;
+  if (options.live_view_port >= 0) {
+    fs::path input(options.input);
+    if (input.filename().empty()) input = input.parent_path();
+    live = std::make_unique<LiveViewServer>(
+        options.live_view_port, fmt::format("{}: live", input.filename().string()), live_viewer);
+    summary.live_view_url = live->url();
+    PERSEUS_LOG_INFO("live view: {} (open it in a browser)", live->url());
+  }
+  Stopwatch since_live;
+  auto publish_live = [&](bool now) {
+    if (!live || (!now && since_live.ElapsedSeconds() < 1.0)) return;
+    since_live.Restart();
+    const std::vector<slam::KeyframeResult> kfs = slam.keyframes();
+    const std::string status =
+        total > 0 ? fmt::format("frame {} of {}, {} keyframes", summary.frames, total, kfs.size())
+                  : fmt::format("frame {}, {} keyframes", summary.frames, kfs.size());
+    if (kfs.empty()) {
+      live->SetStatus(status);
+      return;
+    }
+    if (segmenter) {
+      for (const auto& kf : kfs) labels_of(kf);
+    }
+    mapping::ViewerPath path{"camera path (keyframes)", {}};
+    for (const auto& kf : kfs) path.points.push_back(kf.world_from_cam.translation());
+    live->Publish(mapping::MapViewerData(LiveMapLayers(kfs, slam.grid(), labels_by_frame, classes,
+                                                       options.map.min_inverse_depth,
+                                                       options.map.max_depth_over_median),
+                                         {path}, live_viewer),
+                  status);
+  };
+
   auto consume = [&](PreparedFrame p) {
     frame_t_ns[p.index] = p.t_ns;
     slam::SlamFrame sf;
@@ -336,6 +403,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     summary.ms_preprocess += p.ms_preprocess;
     ++summary.frames;
     progress.Increment();
+    publish_live(false);
   };
 
   // The streaming phase: every frame read, preprocessed, given its depth prior and tracked
@@ -384,7 +452,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       }
     };
   };
+  publish_live(true);  // the last keyframes of the stream
+  if (live) live->SetStatus("the stream has ended: global BA");
   slam.Finish(backend_progress("global BA"));
+  if (live) live->SetStatus("BA with the robot, segmentation, the map");
   if (!options.robot_log.empty() && options.robot_refinement.enabled &&
       (slam.metric() || options.robot_refinement.in_rgb_mode)) {
     // The robot's camera positions at the keyframes, into the SLAM frame through a first
@@ -479,26 +550,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     m.inv_depth = kf.inv_depth;
     m.valid_mask = kf.valid.empty() ? pre.valid_mask() : kf.valid;
     m.prior_support = kf.prior_support;
-    if (segmenter) {
-      Stopwatch sw;
-      const models::FrameRef ref{kf.frame_index, kf.t_ns};
-      if (seg_precomputed) {
-        const cv::Mat raw_sized(stages.raw_size, CV_8UC3, cv::Scalar::all(0));
-        m.labels = pre.ProcessLabels(segmenter->Segment(raw_sized, ref).labels);
-      } else {
-        m.labels = segmenter->Segment(kf.image, ref).labels;
-      }
-      double max_label = 0;
-      cv::minMaxLoc(m.labels, nullptr, &max_label);
-      PERSEUS_CHECK(max_label < static_cast<double>(classes.size()),
-                    "run: the segmentation of frame {} has label {}, but {} names only {} "
-                    "classes",
-                    kf.frame_index, max_label, options.segmentation, classes.size());
-      const double ms = sw.ElapsedMs();
-      summary.ms_segmentation += ms;
-      timing_rows.push_back(
-          fmt::format("{},{},segmentation,{:.4f}\n", kf.frame_index, kf.t_ns, ms));
-    }
+    if (segmenter) m.labels = labels_of(kf);
   }
   Stopwatch map_watch;
   mapping::SegmentedMap map =
@@ -607,9 +659,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         paths.push_back(std::move(held));
       }
       try {
-        mapping::WriteMapViewer(staging + "/map.html", mapping::SegmentedMapLayers(map, classes),
-                                paths, title, viewer);
+        const std::vector<mapping::ViewerLayer> layers = mapping::SegmentedMapLayers(map, classes);
+        mapping::WriteMapViewer(staging + "/map.html", layers, paths, title, viewer);
         summary.viewer_written = true;
+        if (live) {  // the final map, filtered and registered
+          live->Publish(mapping::MapViewerData(layers, paths, viewer),
+                        fmt::format("done: {} points, {}; the same map is in map.html",
+                                    map.all.size(), summary.frame));
+        }
       } catch (const InputError& e) {
         summary.warnings.push_back(fmt::format("map.html not written: {}", e.what()));
       }
@@ -749,6 +806,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
 
   output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
+  if (live) {
+    summary.live_view_maps = live->version();
+    live->Linger(3.0);  // an open page fetches the final map before the server goes
+  }
   return summary;
 }
 

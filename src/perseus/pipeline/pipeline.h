@@ -8,7 +8,9 @@
 //   threaded    capture + preprocessing in one thread, SLAM (and the depth model on its new
 //               keyframes) in the caller's, joined by a bounded queue (live input; the 2 cores
 //               work in parallel).
-// Both produce the same map: SLAM itself always processes frames in order.
+// Both produce the same map: SLAM itself always processes frames in order. Either can serve the
+// live view while it streams (live_view_port; pipeline/live_view.h), which changes nothing in
+// the outputs.
 //
 // Output folder (written into a staging folder beside it and renamed into place at the end, so an
 // interrupted run leaves no half-written output; the folder layout is what `perseus eval` reads):
@@ -124,6 +126,9 @@ struct PipelineOptions {
   mapping::SegmentedMapOptions MapOptionsFor(SlamMode mode) const;
   // map.html, the map in 3D in the browser (mapping/map_viewer.h); max_points 0: not written.
   mapping::MapViewerOptions viewer;
+  // ≥ 0: serve the live view on 127.0.0.1 at this port while the run streams (0: any free port;
+  // pipeline/live_view.h). −1: none.
+  int live_view_port = -1;
   // In RGB (monocular) mode this replaces its field of `slam`: each grid cell's target is its
   // centre's prediction plus the mean correction of its kept pixels
   // (slam::CorrespondenceOptions::cell_mean_correction), which stops the cells that are only
@@ -226,6 +231,8 @@ struct RunSummary {
   registration::ScaleDrift scale_drift;
   std::vector<std::string> class_names;  // index = label
   bool viewer_written = false;           // map.html
+  std::string live_view_url;             // where the live view was served (empty: none)
+  int live_view_maps = 0;                // maps it published
   std::vector<std::string> warnings;
 };
 

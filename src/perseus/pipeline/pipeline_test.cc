@@ -197,9 +197,15 @@ TEST_F(PipelineTest, ThreadedAndSequentialRunsGiveTheSameMap) {
   thr.handeye.clear();
   thr.threaded = true;
   thr.queue_capacity = 2;
+  // The threaded run serves the live view as well (its keyframes segmented as they come): the
+  // map is the same.
+  thr.live_view_port = 0;
   RunPipeline(seq);
-  RunPipeline(thr);
+  const RunSummary live = RunPipeline(thr);
+  EXPECT_THAT(live.live_view_url, ::testing::StartsWith("http://127.0.0.1:"));
+  EXPECT_GE(live.live_view_maps, 2) << "the stream's keyframes, then the final map";
   EXPECT_EQ(ReadTextFile(seq.out_dir + "/map.ply"), ReadTextFile(thr.out_dir + "/map.ply"));
+  EXPECT_EQ(ReadTextFile(seq.out_dir + "/target.ply"), ReadTextFile(thr.out_dir + "/target.ply"));
   EXPECT_EQ(ReadTextFile(seq.out_dir + "/trajectory.tum"),
             ReadTextFile(thr.out_dir + "/trajectory.tum"));
 }
