@@ -61,7 +61,7 @@ void PrintAndWrite(const std::vector<pipeline::BenchRun>& runs, const std::strin
   WriteTextFileAtomically(out + "/bench.json", pipeline::FormatBenchJson(runs));
   std::printf("tables in %s/table.md, every number in %s/bench.json\n", out.c_str(), out.c_str());
   pipeline::WriteBenchReport(out, runs, title);
-  std::printf("pictures with the tables in %s/report.html\n", out.c_str());
+  std::printf("pictures with the tables in %s/report.html (and each map in 3D)\n", out.c_str());
 }
 
 pipeline::BenchOptions CommonOptions(const BenchArgs& a) {

@@ -659,13 +659,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         paths.push_back(std::move(held));
       }
       try {
-        const std::vector<mapping::ViewerLayer> layers = mapping::SegmentedMapLayers(map, classes);
-        mapping::WriteMapViewer(staging + "/map.html", layers, paths, title, viewer);
+        std::string data =
+            mapping::MapViewerData(mapping::SegmentedMapLayers(map, classes), paths, viewer);
+        WriteTextFileAtomically(staging + "/map.html", mapping::MapViewerPage(data, title, viewer));
         summary.viewer_written = true;
         if (live) {  // the final map, filtered and registered
-          live->Publish(mapping::MapViewerData(layers, paths, viewer),
-                        fmt::format("done: {} points, {}; the same map is in map.html",
-                                    map.all.size(), summary.frame));
+          live->Publish(std::move(data), fmt::format("done: {} points, {}; the same map is in "
+                                                     "map.html",
+                                                     map.all.size(), summary.frame));
         }
       } catch (const InputError& e) {
         summary.warnings.push_back(fmt::format("map.html not written: {}", e.what()));
@@ -879,8 +880,8 @@ std::string FormatRunSummaryTable(const RunSummary& s) {
 
 std::string FormatRunSummary(const RunSummary& s) {
   return FormatRunSummaryTable(s) +
-         fmt::format("outputs in {} (open report.html: the map, six keyframes, these figures)\n",
-                     s.out_dir);
+         fmt::format("outputs in {} (open report.html: the map, six keyframes, these figures{})\n",
+                     s.out_dir, s.viewer_written ? "; map.html: the map in 3D" : "");
 }
 
 }  // namespace perseus::pipeline
