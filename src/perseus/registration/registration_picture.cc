@@ -82,7 +82,8 @@ struct Chart {
     for (double y = std::ceil(y0 / ys) * ys; y <= y1 + 1e-9; y += ys) {
       const cv::Point p = Pixel(x0, y);
       cv::line(*image, p, {area.br().x, p.y}, kLight);
-      Text(image, fmt::format(fmt::runtime(y_format), y), {area.x - 52, p.y + 4}, 0.4);
+      const double label = std::abs(y) < 1e-9 * ys ? 0.0 : y;  // no "-0.0"
+      Text(image, fmt::format(fmt::runtime(y_format), label), {area.x - 52, p.y + 4}, 0.4);
     }
     for (double x = std::ceil(x0 / xs) * xs; x <= x1 + 1e-9; x += xs) {
       const cv::Point p = Pixel(x, y0);
@@ -239,7 +240,7 @@ cv::Mat RenderRegistrationPicture(const RegistrationTrack& track, const std::str
   } else {
     entry(kCorrected, fmt::format("SLAM, one similarity (RMS {:.3f} mm)", Rmse(d_placed)));
   }
-  Text(&image, fmt::format("{} poses, every one the robot log covers", track.t_s.size()), {x, y});
+  Text(&image, fmt::format("{} poses within the robot log", track.t_s.size()), {x, y});
   return image;
 }
 
