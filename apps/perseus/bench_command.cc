@@ -157,8 +157,18 @@ void AddDemoCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(GreaterThan(0));
   cmd->add_option("--modes", a->modes, "rgb, rgbd or both")->capture_default_str();
-  cmd->callback([a, phantom, submerged] {
+  auto live_view = std::make_shared<int>(-1);
+  cmd->add_option("--live-view", *live_view,
+                  "Watch the map being built at http://127.0.0.1:PORT/: the video is replayed "
+                  "at its own rate (30 fps) with the pipeline's threads, as from a live endoscope")
+      ->check(CLI::Range(0, 65535));
+  cmd->callback([a, phantom, submerged, live_view] {
     pipeline::BenchOptions o = CommonOptions(*a);
+    if (*live_view >= 0) {
+      o.pipeline.live_view_port = *live_view;
+      o.pipeline.threaded = true;
+      o.pipeline.realtime = true;
+    }
     const sim::PhantomKind kind = sim::ParsePhantomKind(*phantom);
     PERSEUS_CHECK(!*submerged || kind == sim::PhantomKind::kBph,
                   "demo: --submerged goes with --phantom bph (the demo models know the CAO "

@@ -123,6 +123,9 @@ void AddRunCommand(CLI::App& app) {
           ->check(AtLeast(-1));
   cmd->add_flag("--threaded", a->threaded,
                 "Capture/preprocess/models in one thread, SLAM in another (live input)");
+  cmd->add_flag("--realtime", o.realtime,
+                "Replay a recorded video at its own frame rate, as a live endoscope gives it "
+                "(the summary says how far the run fell behind)");
   cmd->add_option("--live-view", o.live_view_port,
                   "Serve the map as it is built at http://127.0.0.1:PORT/ (0: any free port; "
                   "from another machine through ssh -L)")

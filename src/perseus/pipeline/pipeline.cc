@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -155,6 +156,37 @@ struct PreparedFrame {
   cv::Mat raw;    // the frame as read (precomputed depth maps are in its geometry)
   cv::Mat image;  // SLAM input (rectified, resized)
   double ms_preprocess = 0;
+};
+
+// Replays a recorded video at the rate it was recorded (PipelineOptions::realtime): a frame is
+// released no earlier than its timestamp after the first one's, as a live endoscope gives it.
+class Pacer {
+ public:
+  explicit Pacer(bool on) : on_(on) {}
+  void Wait(int64_t t_ns) {
+    if (!on_) return;
+    if (!started_) {
+      start_ = Clock::now();
+      t0_ = t_ns;
+      started_ = true;
+    }
+    std::this_thread::sleep_until(Due(t_ns));
+  }
+  // How long after its time a frame is taken up (ms): the pipeline's lag behind the camera.
+  double LagMs(int64_t t_ns) const {
+    return on_ && started_
+               ? std::chrono::duration<double, std::milli>(Clock::now() - Due(t_ns)).count()
+               : 0.0;
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point Due(int64_t t_ns) const {
+    return start_ + std::chrono::nanoseconds(t_ns - t0_);
+  }
+  bool on_ = false, started_ = false;
+  Clock::time_point start_;
+  int64_t t0_ = 0;
 };
 
 struct Stages {
@@ -375,8 +407,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
                   status);
   };
 
+  Pacer pacer(options.realtime);
+  summary.realtime = options.realtime;
   auto consume = [&](PreparedFrame p) {
     frame_t_ns[p.index] = p.t_ns;
+    if (options.realtime) {
+      summary.realtime_lag_ms = pacer.LagMs(p.t_ns);
+      summary.max_realtime_lag_ms = std::max(summary.max_realtime_lag_ms, summary.realtime_lag_ms);
+    }
     slam::SlamFrame sf;
     sf.image = p.image;
     sf.valid = pre.valid_mask();
@@ -410,17 +448,23 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   // (with --threaded the first three overlap the tracking). Its rate is the live frame rate.
   Stopwatch streaming;
   if (!options.threaded) {
+    pacer.Wait(first.t_ns);
     consume(stages.Prepare(first));
     Frame f;
-    while (source->Next(&f)) consume(stages.Prepare(f));
+    while (source->Next(&f)) {
+      pacer.Wait(f.t_ns);
+      consume(stages.Prepare(f));
+    }
   } else {
     BoundedQueue<PreparedFrame> queue(options.queue_capacity);
     std::exception_ptr producer_error;
     std::thread producer([&] {
       try {
+        pacer.Wait(first.t_ns);
         queue.Push(stages.Prepare(first));
         Frame f;
         while (source->Next(&f)) {
+          pacer.Wait(f.t_ns);
           if (!queue.Push(stages.Prepare(f))) break;
         }
       } catch (...) {
@@ -757,6 +801,10 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["wall_s"] = summary.wall_s;
   j["fps"] = summary.fps;
   j["live_fps"] = summary.live_fps;
+  if (summary.realtime) {
+    j["realtime_lag_ms"] = {{"last", summary.realtime_lag_ms},
+                            {"max", summary.max_realtime_lag_ms}};
+  }
   j["ms_per_frame_before_global_ba"] = summary.ms_per_frame_before_global_ba;
   j["ms_per_frame_after_global_ba"] = summary.ms_per_frame_after_global_ba;
   if (std::isfinite(summary.keyframe_depth_error)) {
@@ -836,6 +884,10 @@ std::string FormatRunSummaryTable(const RunSummary& s) {
   row("points / target points", fmt::format("{} / {}", s.points, s.target_points));
   row("map frame", s.frame);
   row("frames per second (live, streaming)", fmt::format("{:.1f}", s.live_fps));
+  if (s.realtime) {
+    row("  behind the camera, last / worst",
+        fmt::format("{:.0f} / {:.0f} ms", s.realtime_lag_ms, s.max_realtime_lag_ms));
+  }
   row("frames per second (whole run)", fmt::format("{:.1f}", s.fps));
   row("time per frame before global BA", fmt::format("{:.1f} ms", s.ms_per_frame_before_global_ba));
   row("time per frame after global BA", fmt::format("{:.1f} ms", s.ms_per_frame_after_global_ba));

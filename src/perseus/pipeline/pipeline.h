@@ -129,6 +129,9 @@ struct PipelineOptions {
   // ≥ 0: serve the live view on 127.0.0.1 at this port while the run streams (0: any free port;
   // pipeline/live_view.h). −1: none.
   int live_view_port = -1;
+  // Read the frames no faster than their timestamps: a recorded video replayed as a live
+  // endoscope would give it (RunSummary::realtime_lag_ms says whether the run kept up).
+  bool realtime = false;
   // In RGB (monocular) mode this replaces its field of `slam`: each grid cell's target is its
   // centre's prediction plus the mean correction of its kept pixels
   // (slam::CorrespondenceOptions::cell_mean_correction), which stops the cells that are only
@@ -231,8 +234,12 @@ struct RunSummary {
   registration::ScaleDrift scale_drift;
   std::vector<std::string> class_names;  // index = label
   bool viewer_written = false;           // map.html
-  std::string live_view_url;             // where the live view was served (empty: none)
-  int live_view_maps = 0;                // maps it published
+  // With PipelineOptions::realtime: how long after its timestamp the last frame, and the latest
+  // of all, was taken up by SLAM (ms). A run that keeps up stays within a frame or two.
+  bool realtime = false;
+  double realtime_lag_ms = 0, max_realtime_lag_ms = 0;
+  std::string live_view_url;  // where the live view was served (empty: none)
+  int live_view_maps = 0;     // maps it published
   std::vector<std::string> warnings;
 };
 

@@ -197,13 +197,17 @@ TEST_F(PipelineTest, ThreadedAndSequentialRunsGiveTheSameMap) {
   thr.handeye.clear();
   thr.threaded = true;
   thr.queue_capacity = 2;
-  // The threaded run serves the live view as well (its keyframes segmented as they come): the
-  // map is the same.
+  // The threaded run serves the live view as well (its keyframes segmented as they come) and
+  // replays the video at its own rate (30 fps), as a live endoscope gives it: the map is the same.
   thr.live_view_port = 0;
+  thr.realtime = true;
   RunPipeline(seq);
   const RunSummary live = RunPipeline(thr);
   EXPECT_THAT(live.live_view_url, ::testing::StartsWith("http://127.0.0.1:"));
   EXPECT_GE(live.live_view_maps, 2) << "the stream's keyframes, then the final map";
+  EXPECT_LE(live.live_fps, 30.5) << "no faster than the video";
+  EXPECT_GE(live.max_realtime_lag_ms, live.realtime_lag_ms);
+  EXPECT_GE(live.realtime_lag_ms, 0.0);
   EXPECT_EQ(ReadTextFile(seq.out_dir + "/map.ply"), ReadTextFile(thr.out_dir + "/map.ply"));
   EXPECT_EQ(ReadTextFile(seq.out_dir + "/target.ply"), ReadTextFile(thr.out_dir + "/target.ply"));
   EXPECT_EQ(ReadTextFile(seq.out_dir + "/trajectory.tum"),
