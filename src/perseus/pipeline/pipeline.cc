@@ -499,11 +499,11 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   publish_live(true);  // the last keyframes of the stream
   if (live) live->SetStatus("the stream has ended: global BA");
   slam.Finish(backend_progress("global BA"));
-  if (live) live->SetStatus("BA with the robot, segmentation, the map");
   if (!options.robot_log.empty() && options.robot_refinement.enabled &&
       (slam.metric() || options.robot_refinement.in_rgb_mode)) {
     // The robot's camera positions at the keyframes, into the SLAM frame through a first
     // similarity (and its clock offset), as position priors of one more global BA.
+    if (live) live->SetStatus("the stream has ended: BA with the robot");
     const registration::TrajectoryAlignment first = registration::AlignTrajectoryToRobot(
         slam.trajectory(), robot, ee_from_cam, options.registration);
     const Sim3 slam_from_base = first.base_from_slam.Inverse();
@@ -571,7 +571,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         fmt::join(summary.depth_invalid_frames, ", ")));
   }
 
-  // --- Keyframes: segmentation and the map.
+  // --- Keyframes: segmentation and the map. What runs now shows on one bar (and on the live
+  // page), a step a stage.
+  ProgressReporter outputs("map and outputs", 6, options.progress);
+  auto stage = [&](int done, const std::string& what) {
+    outputs.Update(done, what);
+    if (live) live->SetStatus("the stream has ended: " + what);
+  };
+  stage(0, "keyframe segmentation");
   const std::vector<slam::KeyframeResult> kfs = slam.keyframes();
   summary.keyframes = static_cast<int>(kfs.size());
   PERSEUS_CHECK(!kfs.empty(), "run: SLAM produced no keyframes from {} frames ({} lost)",
@@ -596,6 +603,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     m.prior_support = kf.prior_support;
     if (segmenter) m.labels = labels_of(kf);
   }
+  stage(1, "the segmented map");
   Stopwatch map_watch;
   mapping::SegmentedMap map =
       mapping::BuildSegmentedMap(map_kfs, classes, options.MapOptionsFor(options.mode));
@@ -603,6 +611,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   timing_rows.push_back(fmt::format("-1,0,mapping,{:.4f}\n", summary.ms_mapping));
 
   // --- Registration to the robot: the map and trajectory into the base frame, in mm.
+  stage(2, "registration to the robot");
   Trajectory trajectory = slam.trajectory();
   Sim3 out_from_slam;                           // identity unless registered
   std::map<uint32_t, Sim3> keyframe_from_slam;  // per keyframe id, with the scale drift
@@ -671,6 +680,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   summary.target_points = map.target.size();
 
   // --- Outputs (all into the staging folder, then renamed into place).
+  stage(3, "map.ply, map.png, map.html");
   mapping::WriteSegmentedMap(staging, map, classes);
   WriteTum(staging + "/trajectory.tum", trajectory);
   {
@@ -708,15 +718,15 @@ RunSummary RunPipeline(const PipelineOptions& options) {
         WriteTextFileAtomically(staging + "/map.html", mapping::MapViewerPage(data, title, viewer));
         summary.viewer_written = true;
         if (live) {  // the final map, filtered and registered
-          live->Publish(std::move(data), fmt::format("done: {} points, {}; the same map is in "
-                                                     "map.html",
-                                                     map.all.size(), summary.frame));
+          live->Publish(std::move(data),
+                        fmt::format("the final map: {} points, {}", map.all.size(), summary.frame));
         }
       } catch (const InputError& e) {
         summary.warnings.push_back(fmt::format("map.html not written: {}", e.what()));
       }
     }
   }
+  stage(4, "keyframes/, keyframes.png");
   {
     std::vector<eval::KeyframeView> views;
     std::vector<int> indices;
@@ -779,6 +789,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
       });
     }
   }
+  stage(5, "timing, summary, report");
   WriteTimingCsv(staging + "/timing.csv", timing_rows);
   WriteTextFileAtomically(staging + "/frames.csv", frames_csv);
 
@@ -852,10 +863,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   j["warnings"] = summary.warnings;
   WriteTextFileAtomically(staging + "/summary.json", j.dump(2) + "\n");
   WriteRunReport(staging, summary);
+  outputs.Update(6);
+  outputs.Finish();
 
   output.Commit();
   for (const auto& w : summary.warnings) PERSEUS_LOG_WARN("{}", w);
   if (live) {
+    live->SetStatus(fmt::format("done: {} points, {}; the same map is in {}/map.html",
+                                summary.points, summary.frame, summary.out_dir));
     summary.live_view_maps = live->version();
     live->Linger(3.0);  // an open page fetches the final map before the server goes
   }
