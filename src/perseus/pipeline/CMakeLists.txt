@@ -12,3 +12,4 @@ perseus_test(NAME run_config SRCS run_config_test.cc DEPS perseus::pipeline)
 perseus_test(NAME report SRCS report_test.cc DEPS perseus::pipeline)
 perseus_test(NAME live_view SRCS live_view_test.cc
   DEPS perseus::pipeline PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json)
+perseus_benchmark(SRCS live_view_benchmark.cc DEPS perseus::pipeline)

@@ -112,6 +112,10 @@ std::vector<mapping::ViewerLayer> LiveMapLayers(const std::vector<slam::Keyframe
                                                 double max_depth_over_median) {
   mapping::SegmentedMap map;
   PointCloud& cloud = map.all;
+  const size_t cells = keyframes.size() * static_cast<size_t>(grid.size());
+  cloud.points.reserve(cells);
+  cloud.colors.reserve(cells);
+  cloud.labels.reserve(cells);
   for (const slam::KeyframeResult& kf : keyframes) {
     PERSEUS_REQUIRE(kf.inv_depth.type() == CV_32F && kf.inv_depth.rows == grid.height &&
                     kf.inv_depth.cols == grid.width);

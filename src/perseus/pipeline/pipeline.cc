@@ -383,10 +383,14 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     summary.live_view_url = live->url();
     PERSEUS_LOG_INFO("live view: {} (open it in a browser)", live->url());
   }
+  // Once a second, or less often when an update costs more than 5% of that time (a long run's
+  // update takes 10-90 ms: 20 to 190 keyframes, `perseus_benchmarks --benchmark_filter=LiveView`).
   Stopwatch since_live;
+  double live_interval_s = 1.0;
   auto publish_live = [&](bool now) {
-    if (!live || (!now && since_live.ElapsedSeconds() < 1.0)) return;
+    if (!live || (!now && since_live.ElapsedSeconds() < live_interval_s)) return;
     since_live.Restart();
+    Stopwatch cost;
     const std::vector<slam::KeyframeResult> kfs = slam.keyframes();
     const std::string status =
         total > 0 ? fmt::format("frame {} of {}, {} keyframes", summary.frames, total, kfs.size())
@@ -405,6 +409,7 @@ RunSummary RunPipeline(const PipelineOptions& options) {
                                                        options.map.max_depth_over_median),
                                          {path}, live_viewer),
                   status);
+    live_interval_s = std::max(1.0, 20 * cost.ElapsedSeconds());
   };
 
   Pacer pacer(options.realtime);
