@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "perseus/geometry/principal_axes.h"
 #include "perseus/mapping/map_picture.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
@@ -64,7 +65,7 @@ cv::Mat RenderHeatmap(const PointCloud& colored, const HeatmapOptions& options,
   if (!colored.empty()) {
     // View axes: the two directions of largest spread span the image, the third is depth.
     Eigen::Vector3d mean;
-    const Eigen::Matrix3d axes = mapping::PrincipalAxes(colored.points, &mean);
+    const Eigen::Matrix3d axes = PrincipalAxes(colored.points, &mean);
     const cv::Rect plot(10, top, plot_w, plot_h);
     const mapping::OrthographicView view =
         mapping::FitView(colored.points, mean, axes.col(0), axes.col(1), plot);

@@ -4,5 +4,6 @@ perseus_module(NAME geometry
 
 perseus_test(NAME geometry
   SRCS so3_test.cc se3_test.cc sim3_test.cc trajectory_test.cc umeyama_test.cc
+       principal_axes_test.cc
   DEPS perseus::geometry)
 perseus_benchmark(SRCS geometry_benchmark.cc DEPS perseus::geometry)

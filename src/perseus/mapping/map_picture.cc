@@ -6,7 +6,6 @@
 #include <limits>
 
 #include <fmt/format.h>
-#include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 
 #include "perseus/util/check.h"
@@ -16,26 +15,6 @@ namespace perseus::mapping {
 cv::Point2d OrthographicView::Project(const Eigen::Vector3d& p) const {
   const Eigen::Vector3d d = p - centre;
   return {origin_px.x + px_per_unit * right.dot(d), origin_px.y - px_per_unit * up.dot(d)};
-}
-
-Eigen::Matrix3d PrincipalAxes(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3d* mean) {
-  *mean = Eigen::Vector3d::Zero();
-  if (points.empty()) return Eigen::Matrix3d::Identity();
-  const size_t stride = std::max<size_t>(1, points.size() / 100000);
-  size_t n = 0;
-  for (size_t i = 0; i < points.size(); i += stride, ++n) *mean += points[i].cast<double>();
-  *mean /= static_cast<double>(n);
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < points.size(); i += stride) {
-    const Eigen::Vector3d d = points[i].cast<double>() - *mean;
-    cov += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);  // eigenvalues ascending
-  Eigen::Matrix3d axes;
-  axes.col(0) = es.eigenvectors().col(2);
-  axes.col(1) = es.eigenvectors().col(1);
-  axes.col(2) = axes.col(0).cross(axes.col(1));
-  return axes;
 }
 
 OrthographicView FitView(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& centre,

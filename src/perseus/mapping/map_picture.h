@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "perseus/geometry/principal_axes.h"
 #include "perseus/io/point_cloud_io.h"
 #include "perseus/mapping/segmented_map.h"
 
@@ -35,10 +36,6 @@ struct OrthographicView {
   cv::Point2d Project(const Eigen::Vector3d& p) const;
   double Depth(const Eigen::Vector3d& p) const { return away.dot(p - centre); }
 };
-
-// The mean of the points and their principal axes (columns, largest spread first; a
-// right-handed frame), from a subsample of at most 100 000 points. Identity for an empty cloud.
-Eigen::Matrix3d PrincipalAxes(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3d* mean);
 
 // The view along `away` (right × up) with `right` and `up` as image axes, centred on the points
 // in `area` and scaled so that they fit into it (or at `px_per_unit` when that is > 0).

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "perseus/mapping/map_picture.h"
+#include "perseus/geometry/principal_axes.h"
 #include "perseus/util/check.h"
 #include "perseus/util/file_util.h"
 #include "perseus/util/html.h"

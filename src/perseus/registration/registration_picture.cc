@@ -5,9 +5,9 @@
 #include <optional>
 
 #include <fmt/format.h>
-#include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 
+#include "perseus/geometry/principal_axes.h"
 #include "perseus/util/check.h"
 
 namespace perseus::registration {
@@ -140,13 +140,9 @@ cv::Mat RenderRegistrationPicture(const RegistrationTrack& track, const std::str
   const std::vector<Vec3>& placed = corrected ? track.corrected_mm : track.registered_mm;
 
   // Left: the paths from above, in the plane of the robot path's two largest spreads.
-  Vec3 mean = Vec3::Zero();
-  for (const Vec3& p : track.robot_mm) mean += p;
-  mean /= static_cast<double>(track.robot_mm.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Vec3& p : track.robot_mm) cov += (p - mean) * (p - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);  // ascending
-  const Vec3 ax = es.eigenvectors().col(2), ay = es.eigenvectors().col(1);
+  Vec3 mean;
+  const Eigen::Matrix3d axes = PrincipalAxes(track.robot_mm, &mean);
+  const Vec3 ax = axes.col(0), ay = axes.col(1);
   auto plane = [&](const Vec3& p) { return Eigen::Vector2d(ax.dot(p - mean), ay.dot(p - mean)); };
   std::vector<double> px, py;
   for (const auto* path : {&track.robot_mm, &track.registered_mm, &placed}) {
