@@ -514,14 +514,8 @@ std::string MapViewerData(const std::vector<ViewerLayer>& layers,
     PERSEUS_REQUIRE(layer.colors.size() == layer.points.size(), "layer {}", layer.name);
   }
   const std::vector<std::vector<size_t>> selected = SelectViewerPoints(layers, options.max_points);
-  std::vector<Eigen::Vector3f> all, shown;  // every point of the page; those of visible layers
-  for (size_t l = 0; l < layers.size(); ++l) {
-    for (size_t i : selected[l]) {
-      all.push_back(layers[l].points[i]);
-      if (layers[l].visible) shown.push_back(layers[l].points[i]);
-    }
-  }
-  // The bounds of the coordinates: every point and the paths.
+  // The bounds of the coordinates (every point of the page and the paths), and the points the
+  // first view looks at (those of the visible layers; all of them when none is visible).
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   bool any = false;
   auto grow = [&](const Eigen::Vector3d& p) {
@@ -529,12 +523,18 @@ std::string MapViewerData(const std::vector<ViewerLayer>& layers,
     hi = any ? hi.cwiseMax(p) : p;
     any = true;
   };
-  for (const Eigen::Vector3f& p : all) grow(p.cast<double>());
+  std::vector<Eigen::Vector3f> shown, hidden;
+  for (size_t l = 0; l < layers.size(); ++l) {
+    for (size_t i : selected[l]) {
+      grow(layers[l].points[i].cast<double>());
+      (layers[l].visible ? shown : hidden).push_back(layers[l].points[i]);
+    }
+  }
   for (const ViewerPath& path : paths) {
     for (const Eigen::Vector3d& c : path.points) grow(c);
   }
   const Eigen::Vector3d step = ((hi - lo) / 65535.0).cwiseMax(1e-9);
-  const FirstView view = FitFirstView(shown.empty() ? all : shown, paths);
+  const FirstView view = FitFirstView(shown.empty() ? hidden : shown, paths);
 
   nlohmann::json data;
   data["unit"] = options.unit;

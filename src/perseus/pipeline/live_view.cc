@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "perseus/util/check.h"
+#include "perseus/util/statistics.h"
 
 namespace perseus::pipeline {
 
@@ -125,8 +126,7 @@ std::vector<mapping::ViewerLayer> LiveMapLayers(const std::vector<slam::Keyframe
       if (x > min_inverse_depth) depths.push_back(1.0f / x);
     }
     if (depths.empty()) continue;
-    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-    const double far = max_depth_over_median * depths[depths.size() / 2];
+    const double far = max_depth_over_median * Median(std::move(depths));
     const auto found = labels_by_frame.find(kf.frame_index);
     const cv::Mat* labels = found == labels_by_frame.end() ? nullptr : &found->second;
     const double sx = static_cast<double>(kf.image.cols) / grid.width;

@@ -189,6 +189,13 @@ class Pacer {
   int64_t t0_ = 0;
 };
 
+// The input's own name, for titles: "cao" for "data/cao" and "data/cao/", "run.mp4".
+std::string InputName(const std::string& input) {
+  fs::path path(input);
+  if (path.filename().empty()) path = path.parent_path();
+  return path.filename().string();
+}
+
 struct Stages {
   const PipelineOptions* options;
   const Preprocessor* pre;
@@ -376,10 +383,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
   live_viewer.unit = depth ? "mm" : "SLAM units";  // a depth prior makes SLAM metric
   if (live_viewer.max_points == 0) live_viewer.max_points = mapping::MapViewerOptions().max_points;
   if (options.live_view_port >= 0) {
-    fs::path input(options.input);
-    if (input.filename().empty()) input = input.parent_path();
     live = std::make_unique<LiveViewServer>(
-        options.live_view_port, fmt::format("{}: live", input.filename().string()), live_viewer);
+        options.live_view_port, fmt::format("{}: live", InputName(options.input)), live_viewer);
     summary.live_view_url = live->url();
     PERSEUS_LOG_INFO("live view: {} (open it in a browser)", live->url());
   }
@@ -696,10 +701,8 @@ RunSummary RunPipeline(const PipelineOptions& options) {
     }
     mapping::MapPictureOptions picture;
     picture.unit = summary.metric ? "mm" : "SLAM units";
-    fs::path input(options.input);
-    if (input.filename().empty()) input = input.parent_path();  // "data/cao/"
     const std::string title =
-        fmt::format("{}: {} keyframes, {} points; {}", input.filename().string(), kfs.size(),
+        fmt::format("{}: {} keyframes, {} points; {}", InputName(options.input), kfs.size(),
                     map.all.size(), summary.frame);
     PERSEUS_CHECK(cv::imwrite(staging + "/map.png",
                               mapping::RenderMapPicture(map, path, classes, picture, title)),

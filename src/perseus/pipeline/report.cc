@@ -66,6 +66,10 @@ std::string UrlPath(const std::string& path) {
   return HtmlEscape(out);
 }
 
+std::string Link(const std::string& href, const std::string& text) {
+  return fmt::format("<a href=\"{}\">{}</a>", UrlPath(href), HtmlEscape(text));
+}
+
 std::string Picture(const std::string& src, const std::string& caption) {
   return fmt::format("<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
                      UrlPath(src), HtmlEscape(caption), HtmlEscape(caption));
@@ -117,9 +121,8 @@ void WriteRunReport(const std::string& dir, const RunSummary& summary) {
   }
   body += "<h2>The map</h2>\n";
   if (summary.viewer_written) {
-    body +=
-        "<p><a href=\"map.html\">the map in 3D</a> (turn it, hide its layers, measure between "
-        "two points)</p>\n";
+    body += "<p>" + Link("map.html", "the map in 3D") +
+            " (turn it, hide its layers, measure between two points)</p>\n";
   }
   body +=
       Picture("map.png",
@@ -152,10 +155,8 @@ void WriteBenchReport(const std::string& out, const std::vector<BenchRun>& runs,
     const std::string name = fs::path(r.run_dir).filename().string();
     body += "<h2>" + HtmlEscape(name) + "</h2>\n";
     if (!r.sfm) {
-      body += "<p><a href=\"" + UrlPath(rel + "/report.html") + "\">the run's own page</a>";
-      if (r.summary.viewer_written) {
-        body += " &middot; <a href=\"" + UrlPath(rel + "/map.html") + "\">the map in 3D</a>";
-      }
+      body += "<p>" + Link(rel + "/report.html", "the run's own page");
+      if (r.summary.viewer_written) body += " &middot; " + Link(rel + "/map.html", "the map in 3D");
       body += "</p>\n";
       body += Picture(rel + "/map.png", name + ": the map opened along the lumen");
       body += Picture(rel + "/keyframes.png", name + ": six keyframes");
@@ -167,8 +168,10 @@ void WriteBenchReport(const std::string& out, const std::vector<BenchRun>& runs,
       body += Picture(fs::relative(r.evaluation->heatmap_png, out).string(),
                       name + ": each map point's distance to the CT");
       if (!r.evaluation->heatmap_html.empty()) {
-        body += "<p><a href=\"" + UrlPath(fs::relative(r.evaluation->heatmap_html, out).string()) +
-                "\">the distances in 3D, with the CT</a></p>\n";
+        body += "<p>" +
+                Link(fs::relative(r.evaluation->heatmap_html, out).string(),
+                     "the distances in 3D, with the CT") +
+                "</p>\n";
       }
     }
   }
