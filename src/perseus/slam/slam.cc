@@ -870,8 +870,6 @@ class Slam::Impl {
 
   // ---- Backend ------------------------------------------------------------------------------
 
-  // rounds of correspondence refinement + BA over every segment; with solve_first, a BA on the
-  // correspondences measured last comes before them (when only the BA's terms have changed).
   // Counts the steps of the work after the stream and reports each one done (and none, first).
   struct Steps {
     Steps(const Slam::StepProgress& p, int n) : progress(p), total(n) {
@@ -896,6 +894,8 @@ class Slam::Impl {
     return steps;
   }
 
+  // `rounds` of correspondence refinement + BA over every segment; with solve_first, a BA on the
+  // correspondences measured last comes before them (when only the BA's terms have changed).
   void GlobalBA(int rounds, bool solve_first, Steps* steps) {
     for (int s = 0; s <= segment_; ++s) {
       std::vector<Keyframe*> seg = Segment(s);
